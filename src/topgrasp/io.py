@@ -1,0 +1,61 @@
+"""Atomic file writing: every output goes to a temporary name in its folder, then is renamed,
+so an interrupted job never leaves a half-written file that looks finished."""
+
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+
+@contextmanager
+def atomic_path(path: str | os.PathLike):
+    """Yield a temporary path beside `path`; rename it onto `path` when the block succeeds."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _write(path, writer: Callable[[Path], None]) -> None:
+    with atomic_path(path) as tmp:
+        writer(tmp)
+
+
+def write_json(path, obj) -> None:
+    _write(path, lambda t: t.write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n"))
+
+
+def write_text(path, text: str) -> None:
+    _write(path, lambda t: t.write_text(text))
+
+
+def write_parquet(path, df: pd.DataFrame) -> None:
+    # No pandas index and no creation timestamp: the same data gives the same bytes.
+    _write(path, lambda t: df.to_parquet(t, index=False, engine="pyarrow", compression="zstd"))
+
+
+def write_csv(path, df: pd.DataFrame) -> None:
+    _write(path, lambda t: df.to_csv(t, index=False))
+
+
+def write_npz(path, **arrays) -> None:
+    def writer(tmp: Path) -> None:
+        with open(tmp, "wb") as f:
+            np.savez_compressed(f, **arrays)
+
+    _write(path, writer)
+
+
+def read_json(path):
+    return json.loads(Path(path).read_text())

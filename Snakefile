@@ -1,0 +1,25 @@
+# topgrasp: meshes -> views -> grasps -> physics labels -> templates -> sets -> models -> Table 5.
+# Thin by design: the config, its validation, the rule files and the final target.
+from snakemake.utils import min_version, validate
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+validate(config, "workflow/schemas/config.schema.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/meshes.smk"
+include: "workflow/rules/views.smk"
+include: "workflow/rules/grasps.smk"
+include: "workflow/rules/simulate.smk"
+
+
+rule all:
+    input:
+        "results/catalog.csv",
+        DATA_OUTPUTS,
+    default_target: True

@@ -1,0 +1,7 @@
+# The embedded default: a meaningful run on a 2-core laptop (`snakemake -j2 all`).
+# Every key and its default is in workflow/schemas/config.schema.yaml; set only what differs.
+seed: 0
+sources:
+  random_urdfs: 6
+  named: [duck, teddy, bunny, mug, torus, soccerball]
+  bottles: 4

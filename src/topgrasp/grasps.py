@@ -1,0 +1,83 @@
+"""Grasp hypotheses: contact points spread evenly over the mesh, rolls and two stand-offs.
+
+Contact points: a dense seeded uniform sample of the surface thinned by farthest-point
+sampling, which spreads them evenly like Poisson-disk sampling but gives exactly the asked
+count. At each point the approach is the inward surface normal; R wrist rolls cover [0, π)
+(a parallel jaw is symmetric under a half turn); each (point, roll) gets exactly two grasps,
+stand-off 0 and the configured stand-off, as in the paper's dataset."""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import trimesh
+
+from topgrasp import io
+from topgrasp.catalog import rejected_reason
+from topgrasp.geometry import hand_rotation, matrix_to_quaternion
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--mesh", required=True, help="preprocessed mesh.obj (object frame)")
+    parser.add_argument("--seed", type=int, required=True, help="the object's own seed")
+    parser.add_argument("--out", required=True, help="grasps parquet")
+
+
+def run(args) -> None:
+    settings = args.config["grasps"]
+    reason = rejected_reason(Path(args.mesh).parent)
+    if reason:
+        print(f"object rejected in preprocessing ({reason}): writing no grasps")
+        grasps = grasp_table(np.zeros((0, 3)), np.zeros((0, 3)), settings)
+    else:
+        mesh = trimesh.load(args.mesh, force="mesh")
+        grasps = sample_grasps(mesh, settings, np.random.default_rng(args.seed))
+    io.write_parquet(args.out, grasps)
+    print(f"{len(grasps)} grasps from {grasps['point_id'].nunique()} contact points")
+
+
+def farthest_points(points: np.ndarray, count: int) -> np.ndarray:
+    """Indices of `count` points chosen greedily, each farthest from those chosen before."""
+    chosen = np.empty(min(count, len(points)), dtype=np.int64)
+    chosen[0] = 0
+    distance = np.linalg.norm(points - points[0], axis=1)
+    for k in range(1, len(chosen)):
+        chosen[k] = int(np.argmax(distance))
+        distance = np.minimum(distance, np.linalg.norm(points - points[chosen[k]], axis=1))
+    return chosen
+
+
+def contact_points(mesh: trimesh.Trimesh, count: int, oversample: int, rng) -> tuple:
+    """`count` evenly spread surface points and their outward face normals."""
+    dense, faces = trimesh.sample.sample_surface(mesh, count * oversample,
+                                                 seed=int(rng.integers(2**31)))
+    keep = farthest_points(dense, count)
+    return dense[keep], mesh.face_normals[faces[keep]]
+
+
+def _xyz(prefix: str, array: np.ndarray, axes: str = "xyz") -> dict:
+    return {f"{prefix}_{axis}": array[:, i] for i, axis in enumerate(axes)}
+
+
+def sample_grasps(mesh: trimesh.Trimesh, settings: dict, rng) -> pd.DataFrame:
+    points, normals = contact_points(mesh, settings["contact_points"], settings["oversample"], rng)
+    return grasp_table(points, normals, settings)
+
+
+def grasp_table(points: np.ndarray, normals: np.ndarray, settings: dict) -> pd.DataFrame:
+    """Every (contact point, roll, stand-off) combination as rows of the grasps file."""
+    rolls = np.arange(settings["rolls"]) * np.pi / settings["rolls"]
+    standoffs = np.array([0.0, settings["standoff"]])
+    # Grid in the documented order: contact point, then roll, then stand-off.
+    point_id, roll_id, standoff_id = (a.ravel() for a in np.meshgrid(
+        np.arange(len(points)), np.arange(len(rolls)), np.arange(2), indexing="ij"))
+    contact, normal = points[point_id], normals[point_id]
+    standoff = standoffs[standoff_id]
+    position = contact + standoff[:, None] * normal
+    quaternion = matrix_to_quaternion(hand_rotation(-normal, rolls[roll_id]))
+    columns = {"grasp_id": np.arange(len(point_id)), "point_id": point_id, "roll_id": roll_id,
+               "standoff_id": standoff_id,
+               **_xyz("contact", contact), **_xyz("normal", normal),
+               "roll": rolls[roll_id], "standoff": standoff,
+               **_xyz("pos", position), **_xyz("quat", quaternion, "xyzw")}
+    return pd.DataFrame(columns)

@@ -1,0 +1,38 @@
+# Helpers shared by the rule files: the object table and each stage's slice of the config.
+import json
+
+from snakemake.exceptions import WorkflowError
+
+from topgrasp.sources import ConfigError, list_objects
+
+try:
+    OBJECTS = list_objects(config).set_index("object")
+except ConfigError as error:
+    raise WorkflowError(f"config error: {error}") from None
+
+
+wildcard_constraints:
+    object="[A-Za-z0-9_-]+",
+
+
+def stage_config(*keys):
+    """The config keys a stage reads (plus the seed), as JSON for `topgrasp STAGE --config`.
+
+    Passed as a param, so Snakemake reruns a stage exactly when one of its keys changes."""
+    return json.dumps({"seed": config["seed"], **{k: config[k] for k in keys}}, sort_keys=True)
+
+
+def object_field(field):
+    return lambda wildcards: OBJECTS.loc[wildcards.object, field]
+
+
+def source_mesh(wildcards):
+    path = OBJECTS.loc[wildcards.object, "path"]
+    return [path] if path else []
+
+
+# Rejected objects go through every stage too, as empty outputs: the DAG is known before any
+# job runs (`snakemake -n` shows it whole) and one bad mesh never blocks the others.
+DATA_OUTPUTS = expand(
+    ["results/views/{object}.npz", "results/labels/{object}.parquet"], object=OBJECTS.index
+)

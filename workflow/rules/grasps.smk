@@ -1,0 +1,13 @@
+rule grasps:
+    input:
+        "results/meshes/{object}",
+    output:
+        "results/grasps/{object}.parquet",
+    params:
+        config=stage_config("grasps"),
+        seed=object_field("seed"),
+    log:
+        "logs/grasps/{object}.log",
+    shell:
+        "topgrasp grasps --config {params.config:q} --seed {params.seed}"
+        " --mesh {input:q}/mesh.obj --out {output:q} > {log:q} 2>&1"

@@ -1,0 +1,34 @@
+rule preprocess:
+    input:
+        source_mesh,
+    output:
+        directory("results/meshes/{object}"),
+    params:
+        config=stage_config("size_range", "mesh"),
+        source=object_field("source"),
+        path=object_field("path"),
+        group=lambda w: OBJECTS.loc[w.object, "group"] or "",
+        target_extent=object_field("target_extent"),
+        seed=object_field("seed"),
+    log:
+        "logs/preprocess/{object}.log",
+    benchmark:
+        "results/benchmarks/preprocess/{object}.tsv"
+    shell:
+        "topgrasp preprocess --config {params.config:q} --object {wildcards.object:q}"
+        " --source {params.source:q} --path={params.path:q} --group={params.group:q}"
+        " --target-extent {params.target_extent} --seed {params.seed} --out {output:q}"
+        " > {log:q} 2>&1"
+
+
+rule catalog:
+    input:
+        expand("results/meshes/{object}", object=OBJECTS.index),
+    output:
+        "results/catalog.csv",
+    params:
+        meta=expand("results/meshes/{object}/meta.json", object=OBJECTS.index),
+    log:
+        "logs/catalog.log",
+    shell:
+        "topgrasp catalog --meta {params.meta:q} --out {output:q} > {log:q} 2>&1"

@@ -1,0 +1,16 @@
+rule simulate:
+    input:
+        mesh="results/meshes/{object}",
+        grasps="results/grasps/{object}.parquet",
+    output:
+        "results/labels/{object}.parquet",
+    params:
+        config=stage_config("gripper", "simulation"),
+    log:
+        "logs/simulate/{object}.log",
+    benchmark:
+        "results/benchmarks/simulate/{object}.tsv"
+    shell:
+        "topgrasp simulate --config {params.config:q} --object {wildcards.object:q}"
+        " --urdf {input.mesh:q}/object.urdf --grasps {input.grasps:q}"
+        " --out {output:q} > {log:q} 2>&1"

@@ -1,0 +1,14 @@
+rule render:
+    input:
+        "results/meshes/{object}",
+    output:
+        "results/views/{object}.npz",
+    params:
+        config=stage_config("views", "camera", "noise"),
+    log:
+        "logs/render/{object}.log",
+    benchmark:
+        "results/benchmarks/render/{object}.tsv"
+    shell:
+        "topgrasp render --config {params.config:q} --object {wildcards.object:q}"
+        " --mesh {input:q}/mesh.obj --out {output:q} > {log:q} 2>&1"

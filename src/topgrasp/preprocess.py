@@ -11,6 +11,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import pybullet_data
 import trimesh
 
 from topgrasp import io
@@ -141,9 +142,20 @@ URDF = """<?xml version="1.0"?>
 """
 
 
+def display_path(path: str) -> str:
+    """The source path as the catalog shows it: relative to pybullet_data for built-in
+    objects, so the catalog does not depend on where the packages are installed."""
+    data = Path(pybullet_data.getDataPath()).resolve()
+    try:
+        return str(Path("pybullet_data") / Path(path).resolve().relative_to(data))
+    except ValueError:
+        return path
+
+
 def preprocess(name, source, path, group, target_extent, seed, out: Path, config) -> dict:
     """Preprocess one object into `out`; returns its catalog row (also written to meta.json)."""
-    meta = {"object": name, "source": source, "source_path": path, "group": group or "",
+    meta = {"object": name, "source": source, "source_path": display_path(path),
+            "group": group or "",
             "status": "rejected", "reason": "", "repairs": ""}
     try:
         meta.update(_prepare(name, source, path, group, target_extent, seed, out, config))

@@ -76,9 +76,9 @@ def _user_objects(mesh_dir: Path) -> list[dict]:
         if name in names:  # a.obj and a.stl: keep both, told apart by suffix
             name = f"{name}_{f.suffix[1:].lower()}"
         names[name] = 1
-        # group None = decided by the mesh's own size in preprocessing
+        # group "" = decided by the mesh's own size in preprocessing
         rows.append({"object": name, "source": "mesh_dir", "path": str(f.resolve()),
-                     "group": groups.get(f.name)})
+                     "group": groups.get(f.name, "")})
     return rows
 
 

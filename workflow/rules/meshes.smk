@@ -7,7 +7,7 @@ rule preprocess:
         config=stage_config("size_range", "mesh"),
         source=object_field("source"),
         path=object_field("path"),
-        group=lambda w: OBJECTS.loc[w.object, "group"] or "",
+        group=object_field("group"),
         target_extent=object_field("target_extent"),
         seed=object_field("seed"),
     log:

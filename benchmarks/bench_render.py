@@ -1,0 +1,131 @@
+"""Depth rendering speed: pybullet's TinyRenderer against open3d ray casting (topgrasp.views).
+
+Scene: pybullet_data's duck, centred on its centroid and scaled to 10 cm, seen from 16 views
+on a 0.6 m sphere by a 640x480 camera (fx = fy = 525). Prints ms per view for each renderer,
+the speed-ups, and how well the noise-free depth images agree.
+
+    python benchmarks/bench_render.py [--views 16] [--repeats 3]
+"""
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+import pybullet_data
+import trimesh
+
+from topgrasp import views
+from topgrasp.geometry import fibonacci_sphere, look_at
+
+W, H = 640, 480
+K = views.intrinsics(views.DEFAULTS["camera"])
+NEAR, FAR = 0.01, 10.0
+
+
+def duck() -> trimesh.Trimesh:
+    mesh = trimesh.load(Path(pybullet_data.getDataPath()) / "duck.obj", force="mesh")
+    mesh.apply_translation(-mesh.centroid)
+    mesh.apply_scale(0.10 / mesh.extents.max())
+    return mesh
+
+
+def projection_matrix(k, width, height, near, far):
+    """OpenGL projection (column-major, 16 floats) for pinhole K, OpenCV pixel centres at
+    integers (pixel i of OpenGL's window spans [i, i+1], centre i + 0.5)."""
+    fx, fy, cx, cy = k[0, 0], k[1, 1], k[0, 2], k[1, 2]
+    proj = np.array([
+        [2 * fx / width, 0.0, 1 - (2 * cx + 1) / width, 0.0],
+        [0.0, 2 * fy / height, (2 * cy + 1) / height - 1, 0.0],
+        [0.0, 0.0, -(far + near) / (far - near), -2 * far * near / (far - near)],
+        [0.0, 0.0, -1.0, 0.0],
+    ])
+    return proj.T.ravel().tolist()
+
+
+def view_matrix(pose):
+    """OpenGL view matrix (column-major) for an OpenCV camera-to-world pose: y and z flip."""
+    return (np.diag([1.0, -1.0, -1.0, 1.0]) @ np.linalg.inv(pose)).T.ravel().tolist()
+
+
+def tiny_depth(pose, proj):
+    """Metric depth (H,W, 0 = miss) from TinyRenderer's [0, 1] depth buffer."""
+    _, _, _, buffer, _ = p.getCameraImage(
+        W, H, view_matrix(pose), proj, renderer=p.ER_TINY_RENDERER,
+        flags=p.ER_NO_SEGMENTATION_MASK,
+    )
+    d = np.reshape(buffer, (H, W))
+    z = FAR * NEAR / (FAR - (FAR - NEAR) * d)
+    return np.where(d < 1.0 - 1e-6, z, 0.0)
+
+
+def per_view_ms(render, poses, repeats):
+    """Best-of-repeats mean milliseconds per view, and the last pass's images."""
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        images = [render(pose) for pose in poses]
+        best = min(best, (time.perf_counter() - start) / len(poses))
+    return 1000 * best, np.array(images)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--views", type=int, default=16)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+
+    mesh = duck()
+    poses = look_at(fibonacci_sphere(args.views, 0.6), np.zeros(3))
+    p.connect(p.DIRECT)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "duck.obj"
+        mesh.export(path, include_texture=False)
+        visual = p.createVisualShape(p.GEOM_MESH, fileName=str(path))
+        p.createMultiBody(baseMass=0, baseVisualShapeIndex=visual)
+    scene = views.make_scene(mesh)
+    proj = projection_matrix(K, W, H, NEAR, FAR)
+
+    def cast(bounds, nthreads=0):
+        return lambda pose: views.render_depth(scene, pose, K, W, H, bounds, nthreads)[0]
+
+    noise_free = {"views": {"count": args.views, "radius": 0.6}}
+    stage_ms = []
+    for _ in range(args.repeats):
+        start = time.perf_counter()
+        views.render_views(mesh, noise_free)
+        stage_ms.append(1000 * (time.perf_counter() - start) / args.views)
+
+    tiny_ms, tiny = per_view_ms(lambda pose: tiny_depth(pose, proj), poses, args.repeats)
+    rows = [
+        ("pybullet TinyRenderer (DIRECT)", tiny_ms),
+        ("open3d cast, full frame", per_view_ms(cast(None), poses, args.repeats)[0]),
+        ("open3d cast, full frame, 1 thread", per_view_ms(cast(None, 1), poses, args.repeats)[0]),
+        ("open3d cast, bounding box", per_view_ms(cast(mesh.bounds), poses, args.repeats)[0]),
+        ("open3d cast, bounding box, 1 thread",
+         per_view_ms(cast(mesh.bounds, 1), poses, args.repeats)[0]),
+        ("render_views (bbox cast + noise + normals)", min(stage_ms)),
+    ]
+    _, o3d_depth = per_view_ms(cast(mesh.bounds), poses, 1)
+    p.disconnect()
+
+    print(f"duck {mesh.extents.round(3)} m, {len(mesh.faces)} triangles, {args.views} views at "
+          f"0.6 m, {W}x{H}, best of {args.repeats}")
+    for name, ms in rows:
+        print(f"  {name:44s} {ms:8.2f} ms/view   speed-up vs TinyRenderer {tiny_ms / ms:6.1f}x")
+
+    both = (tiny > 0) & (o3d_depth > 0)
+    either = (tiny > 0) | (o3d_depth > 0)
+    diff = np.abs(tiny - o3d_depth)[both]
+    print("agreement, TinyRenderer vs open3d (all views):")
+    print(f"  pixels hit by either / both           {either.sum()} / {both.sum()}")
+    print(f"  hit/miss agrees, whole images         {np.mean((tiny > 0) == (o3d_depth > 0)):.5f}")
+    print(f"  hit/miss agrees, pixels hit by either {both.sum() / either.sum():.4f}")
+    print(f"  |depth difference| on pixels both hit median {1000 * np.median(diff):.3f} mm, "
+          f"95% {1000 * np.percentile(diff, 95):.3f} mm, max {1000 * diff.max():.1f} mm")
+
+
+if __name__ == "__main__":
+    main()

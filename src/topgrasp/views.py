@@ -121,23 +121,24 @@ def render_depth(scene, pose, K, width, height, bounds=None, nthreads=0):
     r0, r1, c0, c1 = window or (0, height - 1, 0, width - 1)
     if r0 > r1 or c0 > c1:
         return depth, cosine
-    v, u = np.meshgrid(np.arange(r0, r1 + 1, dtype=float), np.arange(c0, c1 + 1, dtype=float),
-                       indexing="ij")
-    # direction = R K^-1 [u, v, 1]: camera-frame z is 1, so t_hit is the depth along the axis.
-    # Written out per component (no matmul) so each pixel's ray is bit-identical whatever the
-    # window size.
+    # direction = R K^-1 [u, v, 1]; K is upper triangular, so K^-1 [u, v, 1] has z = 1 and t_hit
+    # is the depth along the optical axis. Row and column terms broadcast and are combined
+    # elementwise (no matmul), so a pixel's ray is bit-identical whatever the window.
     ki, rot = np.linalg.inv(K), pose[:3, :3]
-    ray_cam = [ki[i, 0] * u + ki[i, 1] * v + ki[i, 2] for i in range(3)]
-    ray = np.stack([sum(rot[i, j] * ray_cam[j] for j in range(3)) for i in range(3)], axis=-1)
-    rays = np.concatenate([np.broadcast_to(pose[:3, 3], ray.shape), ray], axis=-1)
-    hits = scene.cast_rays(o3d.core.Tensor(rays.astype(np.float32)), nthreads=nthreads)
-    t = hits["t_hit"].numpy()
-    hit = np.isfinite(t)
-    normal = hits["primitive_normals"].numpy()
-    # |cos|: triangle winding of arbitrary meshes is not trusted to point outward.
-    cos = np.abs(np.sum(normal * ray, axis=-1)) / np.linalg.norm(ray, axis=-1)
-    depth[r0 : r1 + 1, c0 : c1 + 1] = np.where(hit, t, 0.0)
-    cosine[r0 : r1 + 1, c0 : c1 + 1] = np.where(hit, cos, 0.0)
+    u = np.arange(c0, c1 + 1, dtype=float)[None, :]
+    v = np.arange(r0, r1 + 1, dtype=float)[:, None]
+    x, y = ki[0, 0] * u + ki[0, 1] * v + ki[0, 2], ki[1, 1] * v + ki[1, 2]
+    rays = np.empty((r1 - r0 + 1, c1 - c0 + 1, 6), np.float32)
+    rays[..., :3] = pose[:3, 3]
+    for i in range(3):
+        rays[..., 3 + i] = rot[i, 0] * x + rot[i, 1] * y + rot[i, 2]
+    hits = scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=nthreads)
+    t, normal, ray = hits["t_hit"].numpy(), hits["primitive_normals"].numpy(), rays[..., 3:]
+    # |cos|: the triangle winding of arbitrary meshes is not trusted to point outward. Misses
+    # have zero normals, hence cosine 0.
+    dot = np.abs(np.einsum("...i,...i", normal, ray))
+    cosine[r0 : r1 + 1, c0 : c1 + 1] = dot / np.sqrt(np.einsum("...i,...i", ray, ray))
+    depth[r0 : r1 + 1, c0 : c1 + 1] = np.where(np.isfinite(t), t, 0.0)
     return depth, cosine
 
 

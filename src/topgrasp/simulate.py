@@ -1,0 +1,382 @@
+"""Physics labels: each grasp tried K times with a free-floating parallel-jaw hand in pybullet.
+
+The hand (topgrasp/data/gripper.urdf) is moved, as in VGN (Breyer et al. 2020), through a fixed
+constraint whose target pose is changed with a force limit. One trial, in the object frame with
+the object floating free at the origin and gravity off:
+
+1. the open hand is placed on the approach axis with its fingertips `pregrasp_clearance` outside
+   the grasp's contact point; if it intersects the object there: "collision";
+2. it is swept kinematically along the approach to the grasp pose (conservative advancement with
+   getClosestPoints, no physics steps); a finger touching the object on the way is a
+   "collision", the palm touching it stops the sweep there;
+3. the fingers close with a force limit; unless both touch the object: "no_contact";
+4. gravity is turned on, the hand is lifted and shaken; the object must end between both
+   fingers ("success"), else "slipped";
+5. a non-finite pose or a runaway object speed at any check is "invalid", never a success.
+
+K trials per grasp: the first at the grasp pose, the others with the pose perturbed and the
+object's friction scaled at random. p = successes / valid trials (NaN when none is valid).
+The random stream comes from the seed and the object's name, so an object's labels do not
+depend on which other objects are in the job."""
+
+import copy
+import sys
+import zlib
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pybullet as p
+from tqdm import tqdm
+
+from topgrasp import io
+
+OUTCOMES = ("collision", "no_contact", "slipped", "success", "invalid")
+LABEL_COLUMNS = ("grasp_id", "trials", "valid", *OUTCOMES, "p")
+
+DEFAULTS = {
+    "seed": 0,
+    "gripper": {
+        "max_opening": 0.085,  # m, distance between the open fingers' inner faces
+        "finger_length": 0.05,  # m, must match the URDF's fingers
+        "finger_force": 20.0,  # N, force limit of each finger's motor
+        "closing_speed": 0.1,  # m/s of each finger while closing
+        "hand_force": 300.0,  # N, force limit of the constraint that moves the hand
+    },
+    "simulation": {
+        "trials": 5,  # K trials per grasp, the first unperturbed
+        "timestep": 1.0 / 240.0,
+        "solver_iterations": 50,
+        "position_noise": 0.005,  # m, std of each axis of the position perturbation
+        "angle_noise_deg": 5.0,  # std of each axis of the rotation-vector perturbation
+        "friction_scale": [0.7, 1.3],  # uniform range of the friction factor
+        "pregrasp_clearance": 0.01,  # m, fingertips outside the contact point at the start
+        "contact_tolerance": 0.0005,  # m, hand-object distance that counts as touching
+        "close_time": 0.5,  # s, longest closing phase
+        "settle_speed": 0.005,  # m/s, fingers slower than this (and in contact) have closed
+        "gravity": 9.81,
+        "gravity_direction": "approach",  # "approach" (pulls the object out of the hand) or "-z"
+        "lift_height": 0.1,  # m, against gravity
+        "lift_time": 0.5,  # s
+        "shake_amplitude": 0.02,  # m, peak-to-peak travel along the lift axis
+        "shake_frequency": 4.0,  # Hz
+        "shake_cycles": 2,
+        "check_interval": 4,  # steps between contact and sanity checks
+        "max_speed": 10.0,  # m/s, object speed above which the trial is invalid
+    },
+}
+
+GRIPPER_URDF = resources.files("topgrasp") / "data" / "gripper.urdf"
+FINGERS = (0, 1)  # joint (= link) indices of the right and left finger in gripper.urdf
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--urdf", required=True, help="the object's URDF (object frame)")
+    parser.add_argument("--grasps", required=True, help="grasps parquet")
+    parser.add_argument("--out", required=True, help="labels parquet")
+    parser.add_argument("--object", default=None,
+                        help="object name for the random stream (default: the URDF's folder)")
+
+
+def run(args) -> None:
+    grasps = pd.read_parquet(args.grasps)
+    name = args.object or Path(args.urdf).resolve().parent.name
+    labels = simulate_grasps(args.urdf, grasps, args.config, name)
+    io.write_parquet(args.out, labels)
+    print(f"{name}: {len(labels)} grasps, {int(labels['success'].sum())} successful trials of "
+          f"{int(labels['trials'].sum())}, mean p {labels['p'].mean():.3f}")
+
+
+def merge_config(config: dict | None) -> dict:
+    """DEFAULTS with the stage's settings ({"seed", "gripper", "simulation"}) laid over them."""
+    merged = copy.deepcopy(DEFAULTS)
+    for key, value in (config or {}).items():
+        if key not in merged:
+            raise ValueError(f"unknown simulate setting {key!r}")
+        if isinstance(merged[key], dict):
+            unknown = set(value) - set(merged[key])
+            if unknown:
+                raise ValueError(f"unknown {key} settings: {sorted(unknown)}")
+            merged[key].update(value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def object_rng(seed: int, object_name: str) -> np.random.Generator:
+    # crc32, not hash(): Python salts str hashes per process.
+    return np.random.default_rng([int(seed), zlib.crc32(object_name.encode())])
+
+
+def perturbations(n_grasps: int, config: dict | None, object_name: str):
+    """Random draws for trials 1..K-1 of each grasp: position offsets (N,K-1,3), rotation
+    vectors (N,K-1,3) and friction factors (N,K-1). All drawn up front, so they depend only
+    on the seed, the object name and the number of grasps, never on trial outcomes."""
+    cfg = merge_config(config)
+    sim = cfg["simulation"]
+    shape = (n_grasps, max(int(sim["trials"]) - 1, 0))
+    rng = object_rng(cfg["seed"], object_name)
+    offsets = rng.normal(0.0, sim["position_noise"], (*shape, 3))
+    rotvecs = rng.normal(0.0, np.radians(sim["angle_noise_deg"]), (*shape, 3))
+    low, high = sim["friction_scale"]
+    friction = rng.uniform(low, high, shape)
+    return offsets, rotvecs, friction
+
+
+def perturb_pose(pos: np.ndarray, quat: np.ndarray, offset: np.ndarray, rotvec: np.ndarray):
+    """(pos + offset, rotation(rotvec) * quat): the rotation turns the hand about its palm
+    origin, in the object frame. Quaternions in pybullet's (x, y, z, w) order."""
+    angle = np.linalg.norm(rotvec)
+    axis = rotvec / angle if angle > 0 else np.zeros(3)
+    a = np.append(np.sin(angle / 2) * axis, np.cos(angle / 2))
+    b = np.asarray(quat, dtype=float)
+    av, aw, bv, bw = a[:3], a[3], b[:3], b[3]
+    product = np.append(aw * bv + bw * av + np.cross(av, bv), aw * bw - av @ bv)
+    return np.asarray(pos, dtype=float) + offset, product
+
+
+class GraspSimulator:
+    """One pybullet DIRECT client holding the hand and one object, reused for all its trials."""
+
+    def __init__(self, object_urdf, config: dict | None = None):
+        cfg = merge_config(config)
+        grip, sim = cfg["gripper"], cfg["simulation"]
+        self.config = cfg
+        self.dt = float(sim["timestep"])
+        self.check = max(int(sim["check_interval"]), 1)
+        self.finger_length = float(grip["finger_length"])
+        self.open_q = float(grip["max_opening"]) / 2
+        self.hand_force = float(grip["hand_force"])
+        self.finger_force = float(grip["finger_force"])
+        self.closing_speed = float(grip["closing_speed"])
+        self.clearance = float(sim["pregrasp_clearance"])
+        self.tolerance = float(sim["contact_tolerance"])
+        self.max_sweeps = 50
+        self.close_steps = max(round(sim["close_time"] / self.dt), 1)
+        self.settle_speed = float(sim["settle_speed"])
+        self.max_speed = float(sim["max_speed"])
+        self.gravity = float(sim["gravity"])
+        if sim["gravity_direction"] not in ("approach", "-z"):
+            raise ValueError(f"gravity_direction must be 'approach' or '-z', "
+                             f"not {sim['gravity_direction']!r}")
+        self.gravity_along_approach = sim["gravity_direction"] == "approach"
+        self.lift_profile = _lift_profile(sim, self.dt)
+
+        self.client = c = p.connect(p.DIRECT)
+        p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSubSteps=0,
+                                    numSolverIterations=int(sim["solver_iterations"]),
+                                    deterministicOverlappingPairs=1, physicsClientId=c)
+        p.setGravity(0, 0, 0, physicsClientId=c)
+        with resources.as_file(GRIPPER_URDF) as urdf:
+            self.hand = p.loadURDF(str(urdf), flags=p.URDF_USE_INERTIA_FROM_FILE,
+                                   physicsClientId=c)
+        self._check_gripper()
+        self.object = p.loadURDF(str(object_urdf), flags=p.URDF_USE_INERTIA_FROM_FILE,
+                                 physicsClientId=c)
+        # pybullet places a base by its inertial frame: keep the pose it loaded at (URDF frame
+        # at the origin) and put it back there before each trial.
+        self.object_pose = p.getBasePositionAndOrientation(self.object, physicsClientId=c)
+        self.object_links = range(-1, p.getNumJoints(self.object, physicsClientId=c))
+        self.friction = [p.getDynamicsInfo(self.object, link, physicsClientId=c)[1]
+                         for link in self.object_links]
+        self.friction_scale = 1.0
+        self.constraint = p.createConstraint(self.hand, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0],
+                                             [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        # Couple the fingers like a real parallel jaw (q_right = q_left), as VGN's Panda hand.
+        gear = p.createConstraint(self.hand, FINGERS[0], self.hand, FINGERS[1], p.JOINT_GEAR,
+                                  [1, 0, 0], [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        p.changeConstraint(gear, gearRatio=-1, maxForce=10 * self.finger_force, erp=0.2,
+                           physicsClientId=c)
+
+    def _check_gripper(self) -> None:
+        c = self.client
+        upper = p.getJointInfo(self.hand, FINGERS[0], physicsClientId=c)[9]
+        if self.open_q > upper + 1e-9:
+            raise ValueError(f"max_opening {2 * self.open_q} exceeds the URDF's {2 * upper}")
+        box = p.getCollisionShapeData(self.hand, FINGERS[0], physicsClientId=c)[0][3]
+        if abs(box[2] - self.finger_length) > 1e-6:
+            raise ValueError(f"finger_length {self.finger_length} != the URDF's {box[2]}")
+
+    def close(self) -> None:
+        if self.client is not None and p.isConnected(self.client):
+            p.disconnect(self.client)
+        self.client = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- trial ----------------------------------------------------------------------------
+
+    def trial(self, pos, quat, friction_scale: float = 1.0) -> tuple[str, int]:
+        """One grasp attempt at palm pose (pos, quat) in the object frame.
+
+        Returns (outcome, physics steps taken); outcome is one of OUTCOMES."""
+        pos = np.asarray(pos, dtype=float)
+        quat = np.asarray(quat, dtype=float)
+        norm = np.linalg.norm(quat)
+        if not (np.all(np.isfinite(pos)) and np.isfinite(norm) and norm > 1e-9
+                and np.isfinite(friction_scale)):
+            return "invalid", 0
+        quat = (quat / norm).tolist()
+        rot = p.getMatrixFromQuaternion(quat)
+        approach = np.array(rot[2::3])  # third column: the hand's z axis
+        self._reset(friction_scale)
+
+        # 1-2. Pre-grasp, then sweep along the approach toward the grasp pose.
+        travel = self.finger_length + self.clearance
+        at, touched = self._sweep(pos - travel * approach, approach, travel, quat)
+        if touched == "collision":
+            return "collision", 0
+        self._hold(at, quat)
+
+        # 3. Close the fingers, gravity still off.
+        c, hand, step = self.client, self.hand, p.stepSimulation
+        p.setJointMotorControlArray(hand, FINGERS, p.VELOCITY_CONTROL,
+                                    targetVelocities=[-self.closing_speed] * 2,
+                                    forces=[self.finger_force] * 2, physicsClientId=c)
+        steps = 0
+        while True:
+            for _ in range(self.check):
+                step(physicsClientId=c)
+            steps += self.check
+            if not self._sane():
+                return "invalid", steps
+            both = self._both_fingers_touch()
+            joints = p.getJointStates(hand, FINGERS, physicsClientId=c)
+            if both and max(abs(j[1]) for j in joints) < self.settle_speed:
+                break
+            if not both and max(j[0] for j in joints) < 1e-4:
+                return "no_contact", steps  # closed on nothing
+            if steps >= self.close_steps:
+                if both:
+                    break
+                return "no_contact", steps
+
+        # 4. Gravity on; lift against it and shake, watching the fingers' contacts.
+        down = approach if self.gravity_along_approach else np.array([0.0, 0.0, -1.0])
+        p.setGravity(*(self.gravity * down), physicsClientId=c)
+        path = (at[None, :] - self.lift_profile[:, None] * down[None, :]).tolist()
+        change = p.changeConstraint
+        for i, target in enumerate(path, 1):
+            change(self.constraint, target, quat, maxForce=self.hand_force, physicsClientId=c)
+            step(physicsClientId=c)
+            if i % self.check == 0 or i == len(path):
+                if not self._sane():
+                    return "invalid", steps + i
+                if not self._both_fingers_touch():
+                    return "slipped", steps + i
+        return "success", steps + len(path)
+
+    def _reset(self, friction_scale: float) -> None:
+        c, obj = self.client, self.object
+        p.setGravity(0, 0, 0, physicsClientId=c)
+        # Park the hand far away and run collision detection once, so that bullet drops the
+        # hand-object contact manifold: otherwise its cached points and impulses would carry
+        # over into the next trial and make each trial depend on the one before.
+        p.resetBasePositionAndOrientation(self.hand, [0, 0, 100], [0, 0, 0, 1],
+                                          physicsClientId=c)
+        p.performCollisionDetection(physicsClientId=c)
+        p.resetBasePositionAndOrientation(obj, *self.object_pose, physicsClientId=c)
+        p.resetBaseVelocity(obj, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        if friction_scale != self.friction_scale:
+            for link, mu in zip(self.object_links, self.friction, strict=True):
+                p.changeDynamics(obj, link, lateralFriction=mu * friction_scale,
+                                 physicsClientId=c)
+            self.friction_scale = friction_scale
+        for joint in FINGERS:
+            p.resetJointState(self.hand, joint, self.open_q, 0.0, physicsClientId=c)
+        p.resetBaseVelocity(self.hand, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+
+    def _sweep(self, start: np.ndarray, approach: np.ndarray, travel: float, quat: list):
+        """Move the hand from `start` along `approach` by up to `travel` without stepping.
+
+        Conservative advancement: moving by less than the hand-object distance cannot make
+        them touch, so each getClosestPoints query allows a jump. Returns (final position,
+        None | "palm" | "collision")."""
+        c, hand, obj = self.client, self.hand, self.object
+        moved = 0.0
+        for i in range(self.max_sweeps):
+            at = start + moved * approach
+            p.resetBasePositionAndOrientation(hand, at.tolist(), quat, physicsClientId=c)
+            left = travel - moved
+            points = p.getClosestPoints(hand, obj, left + self.tolerance, physicsClientId=c)
+            if not points:  # nothing within reach: go straight to the grasp pose
+                at = start + travel * approach
+                p.resetBasePositionAndOrientation(hand, at.tolist(), quat, physicsClientId=c)
+                return at, None
+            distance = min(point[8] for point in points)
+            if i == 0 and distance < 0:
+                return at, "collision"  # the pre-grasp pose already intersects the object
+            if distance <= self.tolerance or i == self.max_sweeps - 1:
+                # Still apart after max_sweeps (a grazing approach) counts as touching too.
+                near = {point[3] for point in points if point[8] <= distance + self.tolerance}
+                return at, "palm" if near == {-1} else "collision"
+            moved += min(distance - self.tolerance / 2, left)
+
+    def _hold(self, at: np.ndarray, quat: list) -> None:
+        """Pin the hand at (at, quat): move the constraint target there too."""
+        c = self.client
+        p.resetBasePositionAndOrientation(self.hand, at.tolist(), quat, physicsClientId=c)
+        p.changeConstraint(self.constraint, at.tolist(), quat, maxForce=self.hand_force,
+                           physicsClientId=c)
+
+    def _both_fingers_touch(self) -> bool:
+        # Contact points of the last step; bullet reports only touching (distance <= 0) ones.
+        links = {point[3] for point in p.getContactPoints(self.hand, self.object,
+                                                          physicsClientId=self.client)}
+        return FINGERS[0] in links and FINGERS[1] in links
+
+    def _sane(self) -> bool:
+        c = self.client
+        position, orientation = p.getBasePositionAndOrientation(self.object, physicsClientId=c)
+        velocity = p.getBaseVelocity(self.object, physicsClientId=c)[0]
+        return (np.all(np.isfinite(position)) and np.all(np.isfinite(orientation))
+                and np.dot(velocity, velocity) <= self.max_speed**2)
+
+
+def _lift_profile(sim: dict, dt: float) -> np.ndarray:
+    """Hand travel against gravity at each step of the lift and shake: a smooth (1 - cos)
+    ramp up to lift_height, then shake_cycles of (1 - cos) oscillation above it."""
+    n_lift = max(round(sim["lift_time"] / dt), 1)
+    s = np.arange(1, n_lift + 1) / n_lift
+    lift = sim["lift_height"] * (1 - np.cos(np.pi * s)) / 2
+    n_shake = round(sim["shake_cycles"] / sim["shake_frequency"] / dt)
+    t = np.arange(1, n_shake + 1) * dt
+    shake = sim["lift_height"] + sim["shake_amplitude"] * (
+        1 - np.cos(2 * np.pi * sim["shake_frequency"] * t)) / 2
+    return np.concatenate([lift, shake])
+
+
+def simulate_grasps(urdf_path, grasps: pd.DataFrame, config: dict | None,
+                    object_name: str, progress: bool = True) -> pd.DataFrame:
+    """Labels (columns LABEL_COLUMNS, one row per grasp in order) for one object's grasps."""
+    cfg = merge_config(config)
+    k = int(cfg["simulation"]["trials"])
+    if k < 1:
+        raise ValueError("simulation.trials must be at least 1")
+    n = len(grasps)
+    counts = {outcome: np.zeros(n, dtype=np.int64) for outcome in OUTCOMES}
+    if n:
+        positions = grasps[["pos_x", "pos_y", "pos_z"]].to_numpy(dtype=float)
+        quats = grasps[["quat_x", "quat_y", "quat_z", "quat_w"]].to_numpy(dtype=float)
+        offsets, rotvecs, friction = perturbations(n, cfg, object_name)
+        with GraspSimulator(urdf_path, cfg) as sim:
+            for g in tqdm(range(n), desc=object_name, unit="grasp", file=sys.stderr,
+                          disable=not progress):
+                outcome, _ = sim.trial(positions[g], quats[g])
+                counts[outcome][g] += 1
+                for t in range(k - 1):
+                    pos, quat = perturb_pose(positions[g], quats[g], offsets[g, t], rotvecs[g, t])
+                    outcome, _ = sim.trial(pos, quat, friction[g, t])
+                    counts[outcome][g] += 1
+    valid = k - counts["invalid"]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p_success = np.where(valid > 0, counts["success"] / valid, np.nan)
+    grasp_id = grasps["grasp_id"].to_numpy(dtype=np.int64) if n else np.zeros(0, np.int64)
+    return pd.DataFrame({"grasp_id": grasp_id, "trials": np.full(n, k, dtype=np.int64),
+                         "valid": valid.astype(np.int64), **counts,
+                         "p": p_success.astype(np.float64)}, columns=list(LABEL_COLUMNS))

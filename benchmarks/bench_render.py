@@ -32,13 +32,16 @@ def duck() -> trimesh.Trimesh:
     return mesh
 
 
-def projection_matrix(k, width, height, near, far):
-    """OpenGL projection (column-major, 16 floats) for pinhole K, OpenCV pixel centres at
-    integers (pixel i of OpenGL's window spans [i, i+1], centre i + 0.5)."""
+def projection_matrix(k, width, height, near, far, sample=0.0):
+    """OpenGL projection (column-major, 16 floats) for pinhole K, whose pixel (row r, col c) is
+    centred at (u, v) = (c, r), for a rasterizer that samples window pixel (i, j) at
+    (i + sample, j + sample). TinyRenderer samples at integer window coordinates (sample 0; with
+    0.5, the OpenGL convention, its images are off by half a pixel in u and v)."""
     fx, fy, cx, cy = k[0, 0], k[1, 1], k[0, 2], k[1, 2]
+    # Window x = u + sample; window y counts up from the bottom row: H - 1 - v + sample.
     proj = np.array([
-        [2 * fx / width, 0.0, 1 - (2 * cx + 1) / width, 0.0],
-        [0.0, 2 * fy / height, (2 * cy + 1) / height - 1, 0.0],
+        [2 * fx / width, 0.0, 1 - 2 * (cx + sample) / width, 0.0],
+        [0.0, 2 * fy / height, 2 * (cy + 1 - sample) / height - 1, 0.0],
         [0.0, 0.0, -(far + near) / (far - near), -2 * far * near / (far - near)],
         [0.0, 0.0, -1.0, 0.0],
     ])

@@ -1,4 +1,4 @@
-# Helpers shared by the rule files: the object table and each stage's slice of the config.
+# Helpers for all stages: the object table and each stage's slice of the config.
 import json
 
 from snakemake.exceptions import WorkflowError
@@ -9,10 +9,6 @@ try:
     OBJECTS = list_objects(config).set_index("object")
 except ConfigError as error:
     raise WorkflowError(f"config error: {error}") from None
-
-
-wildcard_constraints:
-    object="[A-Za-z0-9_-]+",
 
 
 def stage_config(*keys):

@@ -6,6 +6,8 @@ rule grasps:
     params:
         config=stage_config("grasps"),
         seed=object_field("seed"),
+    conda:
+        "../envs/topgrasp.yaml"
     log:
         "logs/grasps/{object}.log",
     shell:

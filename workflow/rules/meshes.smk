@@ -10,6 +10,8 @@ rule preprocess:
         group=object_field("group"),
         target_extent=object_field("target_extent"),
         seed=object_field("seed"),
+    conda:
+        "../envs/topgrasp.yaml"
     log:
         "logs/preprocess/{object}.log",
     benchmark:
@@ -28,6 +30,8 @@ rule catalog:
         "results/catalog.csv",
     params:
         meta=expand("results/meshes/{object}/meta.json", object=OBJECTS.index),
+    conda:
+        "../envs/topgrasp.yaml"
     log:
         "logs/catalog.log",
     shell:

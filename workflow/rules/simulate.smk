@@ -6,6 +6,8 @@ rule simulate:
         "results/labels/{object}.parquet",
     params:
         config=stage_config("gripper", "simulation"),
+    conda:
+        "../envs/topgrasp.yaml"
     log:
         "logs/simulate/{object}.log",
     benchmark:

@@ -5,6 +5,8 @@ rule render:
         "results/views/{object}.npz",
     params:
         config=stage_config("views", "camera", "noise"),
+    conda:
+        "../envs/topgrasp.yaml"
     log:
         "logs/render/{object}.log",
     benchmark:

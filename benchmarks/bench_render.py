@@ -18,10 +18,12 @@ import pybullet_data
 import trimesh
 
 from topgrasp import views
+from topgrasp.config import load_config
 from topgrasp.geometry import fibonacci_sphere, look_at
 
 W, H = 640, 480
-K = views.intrinsics(views.DEFAULTS["camera"])
+CONFIG = load_config()
+K = views.intrinsics(CONFIG["camera"])
 NEAR, FAR = 0.01, 10.0
 
 
@@ -94,11 +96,11 @@ def main():
     def cast(bounds, nthreads=0):
         return lambda pose: views.render_depth(scene, pose, K, W, H, bounds, nthreads)[0]
 
-    noise_free = {"views": {"count": args.views, "radius": 0.6}}
+    noise_free = load_config({"views": {"count": args.views, "radius": 0.6}})
     stage_ms = []
     for _ in range(args.repeats):
         start = time.perf_counter()
-        views.render_views(mesh, noise_free)
+        views.render_views(mesh, noise_free, np.random.default_rng(0))
         stage_ms.append(1000 * (time.perf_counter() - start) / args.views)
 
     tiny_ms, tiny = per_view_ms(lambda pose: tiny_depth(pose, proj), poses, args.repeats)
@@ -126,8 +128,8 @@ def main():
     print(f"  pixels hit by either / both           {either.sum()} / {both.sum()}")
     print(f"  hit/miss agrees, whole images         {np.mean((tiny > 0) == (o3d_depth > 0)):.5f}")
     print(f"  hit/miss agrees, pixels hit by either {both.sum() / either.sum():.4f}")
-    print(f"  |depth difference| on pixels both hit median {1000 * np.median(diff):.3f} mm, "
-          f"95% {1000 * np.percentile(diff, 95):.3f} mm, max {1000 * diff.max():.1f} mm")
+    print(f"  |depth difference| on pixels both hit median {1e6 * np.median(diff):.1f} um, "
+          f"95% {1e6 * np.percentile(diff, 95):.1f} um, max {1e6 * diff.max():.1f} um")
 
 
 if __name__ == "__main__":

@@ -9,9 +9,11 @@ import trimesh
 
 from topgrasp import views
 from topgrasp.cli import main
+from topgrasp.config import load_config
 from topgrasp.geometry import fibonacci_sphere, look_at
 
-K = views.intrinsics(views.DEFAULTS["camera"])
+DEFAULTS = load_config()
+K = views.intrinsics(DEFAULTS["camera"])
 W, H = 640, 480
 # A quarter-resolution camera for the statistical tests: same field of view, fewer rays.
 SMALL = {"width": 160, "height": 120, "fx": 131.25, "fy": 131.25, "cx": 79.5, "cy": 59.5}
@@ -22,7 +24,7 @@ def noise(**overrides) -> dict:
     """Noise settings with every effect off except the given ones."""
     off = {"sigma_base": 0.0, "sigma_quad": 0.0, "disparity_step": 0.0,
            "grazing_start_deg": 90.0, "grazing_end_deg": 90.0, "edge_dropout": 0.0}
-    return {**views.DEFAULTS["noise"], **off, **overrides}
+    return {**DEFAULTS["noise"], **off, **overrides}
 
 
 def head_on(distance: float) -> np.ndarray:
@@ -165,26 +167,25 @@ def test_edge_dropout_hits_borders_only():
 
 
 def small_config(seed=0, **noise_settings):
-    return {"seed": seed, "views": {"count": 3, "radius": 0.5}, "camera": SMALL,
-            "noise": noise_settings}
+    return load_config({"seed": seed, "views": {"count": 3, "radius": 0.5}, "camera": SMALL,
+                        "noise": noise_settings})
 
 
 def test_same_seed_same_output_different_seed_differs():
     mesh = trimesh.creation.icosphere(subdivisions=3, radius=0.08)
     cfg = small_config()
-    first = views.render_views(mesh, cfg, views.object_rng(0, "ball"))
-    again = views.render_views(mesh, cfg, views.object_rng(0, "ball"))
+    first = views.render_views(mesh, cfg, np.random.default_rng(0))
+    again = views.render_views(mesh, cfg, np.random.default_rng(0))
     for key in first:
         np.testing.assert_array_equal(first[key], again[key])
-    other_seed = views.render_views(mesh, cfg, views.object_rng(1, "ball"))
-    other_name = views.render_views(mesh, cfg, views.object_rng(0, "cube"))
+    other_seed = views.render_views(mesh, cfg, np.random.default_rng(1))
     assert not np.array_equal(first["depth"], other_seed["depth"])
-    assert not np.array_equal(first["depth"], other_name["depth"])
 
 
 def test_render_views_noise_free_box_normals_face_cameras():
     mesh = trimesh.creation.box(extents=(0.1, 0.06, 0.04))
-    out = views.render_views(mesh, {"views": {"count": 4, "radius": 0.5}, "noise": NOISE_FREE})
+    cfg = load_config({"views": {"count": 4, "radius": 0.5}, "noise": NOISE_FREE})
+    out = views.render_views(mesh, cfg, np.random.default_rng(0))
     offsets, half = out["view_offsets"], mesh.extents / 2
     for v, pose in enumerate(out["camera_poses"]):
         p = out["points"][offsets[v] : offsets[v + 1]].astype(float)
@@ -205,7 +206,7 @@ def test_cli_writes_views_contract(tmp_path):
     out = tmp_path / "views" / "can.npz"
     cfg = small_config(seed=7)
     assert main(["render", "--config", json.dumps(cfg), "--mesh", str(mesh_path),
-                 "--out", str(out)]) == 0
+                 "--seed", "7", "--out", str(out)]) == 0
 
     data = dict(np.load(out))
     v, h, w = 3, SMALL["height"], SMALL["width"]
@@ -222,8 +223,8 @@ def test_cli_writes_views_contract(tmp_path):
     assert data["pixels"].shape == (p, 2) and data["pixels"].dtype == np.int32
     np.testing.assert_allclose(np.linalg.norm(data["normals"], axis=1), 1.0, atol=1e-5)
 
-    # Default --object is the output stem; the noise stream follows from (seed, name).
-    expected = views.render_views(str(mesh_path), cfg, views.object_rng(7, "can"))
+    # The noise stream follows from the object's seed.
+    expected = views.render_views(str(mesh_path), cfg, np.random.default_rng(7))
     np.testing.assert_array_equal(data["depth"], expected["depth"])
 
     # Each point projects back to its pixel, at that pixel's depth.
@@ -238,8 +239,12 @@ def test_cli_writes_views_contract(tmp_path):
         np.testing.assert_allclose(cam[:, 2], data["depth"][i][pix[:, 0], pix[:, 1]], atol=1e-6)
 
 
-def test_unknown_setting_is_rejected():
-    with pytest.raises(KeyError):
-        views.merge_config({"noise": {"sigma": 0.01}})
-    with pytest.raises(KeyError):
-        views.merge_config({"resolution": 2})
+def test_rejected_object_gets_empty_views(tmp_path):
+    (tmp_path / "mesh.obj").write_text("")
+    (tmp_path / "meta.json").write_text(json.dumps({"status": "rejected", "reason": "empty"}))
+    out = tmp_path / "views.npz"
+    main(["render", "--config", json.dumps(small_config()), "--mesh", str(tmp_path / "mesh.obj"),
+          "--seed", "0", "--out", str(out)])
+    data = np.load(out)
+    assert data["depth"].shape == (0, SMALL["height"], SMALL["width"])
+    assert len(data["points"]) == 0 and list(data["view_offsets"]) == [0]

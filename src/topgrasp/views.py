@@ -5,67 +5,15 @@ Depth comes from open3d ray casting with a pinhole camera, then passes through a
 sensor model (docs/views.md): axial Gaussian noise, disparity quantization, and dropout at
 grazing angles and depth edges, in that order."""
 
-import copy
-import zlib
 from pathlib import Path
 
 import numpy as np
 import open3d as o3d
 import trimesh
 
+from topgrasp.catalog import rejected_reason
 from topgrasp.geometry import fibonacci_sphere, look_at
 from topgrasp.io import write_npz
-
-# Stage settings; the pipeline's config schema mirrors these keys. Any key may be left out.
-DEFAULTS = {
-    "seed": 0,
-    "views": {"count": 16, "radius": 0.6},
-    # A 640x480 structured-light sensor (Kinect v1 / PrimeSense class).
-    "camera": {"width": 640, "height": 480, "fx": 525.0, "fy": 525.0, "cx": 319.5, "cy": 239.5},
-    "noise": {
-        "enabled": True,
-        # Axial std sigma(z) = sigma_base + sigma_quad * (z - sigma_z0)^2 (Nguyen et al. 2012).
-        "sigma_base": 0.0012,
-        "sigma_quad": 0.0019,
-        "sigma_z0": 0.4,
-        # Disparity d = fx * baseline / z, rounded to multiples of disparity_step pixels (0: off).
-        "baseline": 0.075,
-        "disparity_step": 0.125,
-        # Drop probability ramps linearly from 0 at grazing_start_deg to 1 at grazing_end_deg
-        # (angle between the surface normal and the ray back to the camera).
-        "grazing_start_deg": 75.0,
-        "grazing_end_deg": 90.0,
-        # Pixels with a 4-neighbour depth jump above edge_threshold (m), object/background
-        # borders included, are dropped with probability edge_dropout.
-        "edge_threshold": 0.02,
-        "edge_dropout": 0.5,
-    },
-    # Per-view normal estimation: hybrid KD-tree search (radius in m, at most max_nn neighbours).
-    "normals": {"radius": 0.01, "max_nn": 30},
-}
-
-
-def merge_config(config: dict | None) -> dict:
-    """DEFAULTS overridden by `config`; unknown keys raise so that typos do not pass silently."""
-    merged = copy.deepcopy(DEFAULTS)
-    for key, value in (config or {}).items():
-        if key not in merged:
-            raise KeyError(f"unknown render setting {key!r}")
-        if isinstance(merged[key], dict):
-            unknown = set(value) - set(merged[key])
-            if unknown:
-                raise KeyError(f"unknown render settings in {key!r}: {sorted(unknown)}")
-            merged[key].update(value)
-        else:
-            merged[key] = value
-    return merged
-
-
-def object_rng(seed: int, name: str) -> np.random.Generator:
-    """The stage's random stream for one object: the config seed and crc32 of its name.
-
-    crc32, not hash(): Python salts str hashes per process."""
-    return np.random.default_rng([int(seed), zlib.crc32(name.encode())])
 
 
 def intrinsics(camera: dict) -> np.ndarray:
@@ -91,21 +39,23 @@ def make_scene(mesh: trimesh.Trimesh) -> o3d.t.geometry.RaycastingScene:
     return scene
 
 
+# The 8 corners of a box, as (min, max) row indices per axis.
+_CORNERS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+
+
 def pixel_window(bounds, pose, K, width, height):
     """Row and column ranges (r0, r1, c0, c1), inclusive, of the pixels whose rays can hit the
-    box `bounds` (2,3: min, max corner, object frame); None when the camera is inside the box or
-    behind its plane (then every pixel may hit), an empty range when the box is out of view."""
-    corners = np.array(np.meshgrid(*np.asarray(bounds, dtype=float).T)).reshape(3, -1).T
+    box `bounds` (2,3: min, max corner, object frame); None when a corner is not in front of the
+    camera (then any pixel may hit), an empty range when the box is out of view."""
+    corners = np.asarray(bounds, dtype=float)[_CORNERS, [0, 1, 2]]
     cam = (corners - pose[:3, 3]) @ pose[:3, :3]  # R^T (p - t) for each corner
-    if np.any(cam[:, 2] <= 1e-6):
+    if cam[:, 2].min() <= 1e-6:
         return None
-    uv = cam @ K.T
-    u, v = uv[:, 0] / uv[:, 2], uv[:, 1] / uv[:, 2]
+    uv = (cam[:, :2] / cam[:, 2:]) @ K[:2, :2].T + K[:2, 2]
     # A pixel's ray hits the box only if its centre lies inside the convex hull of the projected
     # corners; one pixel of margin absorbs rounding.
-    c0, c1 = int(np.floor(u.min())) - 1, int(np.ceil(u.max())) + 1
-    r0, r1 = int(np.floor(v.min())) - 1, int(np.ceil(v.max())) + 1
-    return max(r0, 0), min(r1, height - 1), max(c0, 0), min(c1, width - 1)
+    (c0, r0), (c1, r1) = np.floor(uv.min(0)) - 1, np.ceil(uv.max(0)) + 1
+    return max(int(r0), 0), min(int(r1), height - 1), max(int(c0), 0), min(int(c1), width - 1)
 
 
 def render_depth(scene, pose, K, width, height, bounds=None, nthreads=0):
@@ -121,23 +71,24 @@ def render_depth(scene, pose, K, width, height, bounds=None, nthreads=0):
     r0, r1, c0, c1 = window or (0, height - 1, 0, width - 1)
     if r0 > r1 or c0 > c1:
         return depth, cosine
-    # direction = R K^-1 [u, v, 1]; K is upper triangular, so K^-1 [u, v, 1] has z = 1 and t_hit
-    # is the depth along the optical axis. Row and column terms broadcast and are combined
-    # elementwise (no matmul), so a pixel's ray is bit-identical whatever the window.
-    ki, rot = np.linalg.inv(K), pose[:3, :3]
+    # direction = R K^-1 [u, v, 1] = R [x, y, 1] (K is upper triangular), so t_hit is the depth
+    # along the optical axis. Rows and columns broadcast and are combined elementwise (no
+    # matmul), so a pixel's ray is bit-identical whatever the window.
     u = np.arange(c0, c1 + 1, dtype=float)[None, :]
     v = np.arange(r0, r1 + 1, dtype=float)[:, None]
-    x, y = ki[0, 0] * u + ki[0, 1] * v + ki[0, 2], ki[1, 1] * v + ki[1, 2]
+    y = (v - K[1, 2]) / K[1, 1]
+    x = (u - K[0, 2] - K[0, 1] * y) / K[0, 0]
+    rot = pose[:3, :3]
     rays = np.empty((r1 - r0 + 1, c1 - c0 + 1, 6), np.float32)
     rays[..., :3] = pose[:3, 3]
     for i in range(3):
         rays[..., 3 + i] = rot[i, 0] * x + rot[i, 1] * y + rot[i, 2]
     hits = scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=nthreads)
-    t, normal, ray = hits["t_hit"].numpy(), hits["primitive_normals"].numpy(), rays[..., 3:]
+    t, normal = hits["t_hit"].numpy(), hits["primitive_normals"].numpy()
     # |cos|: the triangle winding of arbitrary meshes is not trusted to point outward. Misses
-    # have zero normals, hence cosine 0.
-    dot = np.abs(np.einsum("...i,...i", normal, ray))
-    cosine[r0 : r1 + 1, c0 : c1 + 1] = dot / np.sqrt(np.einsum("...i,...i", ray, ray))
+    # have zero normals, hence cosine 0. |ray| = |[x, y, 1]|.
+    dot = np.abs(np.einsum("...i,...i", normal, rays[..., 3:]))
+    cosine[r0 : r1 + 1, c0 : c1 + 1] = dot / np.sqrt(x * x + y * y + 1)
     depth[r0 : r1 + 1, c0 : c1 + 1] = np.where(np.isfinite(t), t, 0.0)
     return depth, cosine
 
@@ -215,18 +166,17 @@ def estimate_normals(points, eye, radius: float, max_nn: int):
     return np.asarray(cloud.normals)
 
 
-def render_views(mesh, config: dict | None = None, rng: np.random.Generator | None = None):
+def render_views(mesh, config: dict, rng: np.random.Generator):
     """The Views arrays of docs/data.md for a mesh (path or trimesh, object frame).
 
-    rng: the noise stream, normally object_rng(seed, object name); None uses
-    object_rng(config seed, "")."""
-    cfg = merge_config(config)
-    rng = object_rng(cfg["seed"], "") if rng is None else rng
+    config: the validated config (keys views, camera, noise); rng: the noise stream, seeded
+    with the object's own seed."""
+    cfg = config
     mesh = load_mesh(mesh)
     scene = make_scene(mesh)
-    cam, noise, nrm = cfg["camera"], cfg["noise"], cfg["normals"]
+    cam, noise, vws = cfg["camera"], cfg["noise"], cfg["views"]
     K = intrinsics(cam)
-    poses = look_at(fibonacci_sphere(cfg["views"]["count"], cfg["views"]["radius"]), np.zeros(3))
+    poses = look_at(fibonacci_sphere(vws["count"], vws["radius"]), np.zeros(3))
 
     depths, points, normals, pixels, offsets = [], [], [], [], [0]
     for pose in poses:
@@ -235,7 +185,8 @@ def render_views(mesh, config: dict | None = None, rng: np.random.Generator | No
         pts, pix = back_project(depth, pose, K)
         depths.append(depth)
         points.append(pts)
-        normals.append(estimate_normals(pts, pose[:3, 3], nrm["radius"], nrm["max_nn"]))
+        eye = pose[:3, 3]
+        normals.append(estimate_normals(pts, eye, vws["normal_radius"], vws["normal_max_nn"]))
         pixels.append(pix)
         offsets.append(offsets[-1] + len(pts))
 
@@ -250,13 +201,28 @@ def render_views(mesh, config: dict | None = None, rng: np.random.Generator | No
     }
 
 
+def empty_views(camera: dict) -> dict:
+    """The Views arrays with no view: what a rejected object gets."""
+    return {
+        "camera_poses": np.zeros((0, 4, 4)), "intrinsics": intrinsics(camera),
+        "depth": np.zeros((0, camera["height"], camera["width"]), np.float32),
+        "points": np.zeros((0, 3), np.float32), "normals": np.zeros((0, 3), np.float32),
+        "view_offsets": np.zeros(1, np.int64), "pixels": np.zeros((0, 2), np.int32),
+    }
+
+
 def add_arguments(parser) -> None:
     parser.add_argument("--mesh", required=True, help="mesh in the object frame (mesh.obj)")
+    parser.add_argument("--seed", type=int, required=True, help="the object's own seed")
     parser.add_argument("--out", required=True, help="output .npz (results/views/{object}.npz)")
-    parser.add_argument("--object", help="object name for the noise seed (default: --out stem)")
 
 
 def run(args) -> None:
-    cfg = merge_config(args.config)
-    name = args.object or Path(args.out).stem
-    write_npz(args.out, **render_views(args.mesh, cfg, object_rng(cfg["seed"], name)))
+    reason = rejected_reason(Path(args.mesh).parent)
+    if reason:
+        print(f"object rejected in preprocessing ({reason}): writing no views")
+        arrays = empty_views(args.config["camera"])
+    else:
+        arrays = render_views(args.mesh, args.config, np.random.default_rng(args.seed))
+    write_npz(args.out, **arrays)
+    print(f"{len(arrays['camera_poses'])} views, {len(arrays['points'])} points")

@@ -5,6 +5,7 @@ rule render:
         "results/views/{object}.npz",
     params:
         config=stage_config("views", "camera", "noise"),
+        seed=object_field("seed"),
     conda:
         "../envs/topgrasp.yaml"
     log:
@@ -12,5 +13,5 @@ rule render:
     benchmark:
         "results/benchmarks/render/{object}.tsv"
     shell:
-        "topgrasp render --config {params.config:q} --object {wildcards.object:q}"
+        "topgrasp render --config {params.config:q} --seed {params.seed}"
         " --mesh {input:q}/mesh.obj --out {output:q} > {log:q} 2>&1"

@@ -74,6 +74,10 @@ properties:
     properties:
       count: {type: integer, minimum: 1, default: 16, description: Number of viewpoints (Fibonacci sphere).}
       radius: {type: number, exclusiveMinimum: 0, default: 0.6, description: Camera distance in metres.}
+      normal_radius: {type: number, exclusiveMinimum: 0, default: 0.01,
+                      description: Neighbourhood radius (m) for estimating normals of each view's cloud.}
+      normal_max_nn: {type: integer, minimum: 3, default: 30,
+                      description: At most this many neighbours per normal estimate.}
   camera:
     type: object
     additionalProperties: false
@@ -88,8 +92,27 @@ properties:
       cy: {type: number, default: 239.5}
   noise:
     type: object
+    additionalProperties: false
     default: {}
-    description: Sensor noise model (docs/views.md).
+    description: Structured-light sensor noise, applied in this order (docs/views.md).
+    properties:
+      enabled: {type: boolean, default: true, description: false renders noise-free depth.}
+      sigma_base: {type: number, minimum: 0, default: 0.0012,
+                   description: "Axial noise sigma(z) = sigma_base + sigma_quad (z - sigma_z0)^2 in m (Nguyen et al. 2012)."}
+      sigma_quad: {type: number, minimum: 0, default: 0.0019, description: See sigma_base.}
+      sigma_z0: {type: number, minimum: 0, default: 0.4, description: See sigma_base.}
+      baseline: {type: number, exclusiveMinimum: 0, default: 0.075,
+                 description: Projector-camera baseline in m for disparity quantization.}
+      disparity_step: {type: number, minimum: 0, default: 0.125,
+                       description: Disparity is rounded to multiples of this (pixels); 0 = off.}
+      grazing_start_deg: {type: number, minimum: 0, maximum: 90, default: 75.0,
+                          description: Dropout probability ramps from 0 here ...}
+      grazing_end_deg: {type: number, minimum: 0, maximum: 90, default: 90.0,
+                        description: ... to 1 here (angle between surface normal and ray).}
+      edge_threshold: {type: number, exclusiveMinimum: 0, default: 0.02,
+                       description: A 4-neighbour depth jump above this (m) marks a depth edge.}
+      edge_dropout: {type: number, minimum: 0, maximum: 1, default: 0.5,
+                     description: Probability that a depth-edge pixel is dropped.}
   grasps:
     type: object
     additionalProperties: false
@@ -110,6 +133,25 @@ properties:
     type: object
     default: {}
     description: Grasp trials in pybullet.
+  templates:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Local shape templates (docs/templates.md).
+    properties:
+      size: {type: integer, minimum: 4, default: 32, description: Cells per side (H = W).}
+      extent: {type: number, exclusiveMinimum: 0, default: 0.16,
+               description: "Side of the square template in metres (about twice the hand opening)."}
+      height_range: {type: number, exclusiveMinimum: 0, default: 0.08,
+                     description: "Heights along the normal in [-r, r] count; the surface channel is (h + r) / 2r."}
+      column_samples: {type: integer, minimum: 1, default: 4,
+                       description: Heights sampled per cell column for the occlusion and free channels.}
+      occlusion_margin: {type: number, minimum: 0, default: 0.005,
+                         description: "A sample is hidden when it lies this far (m) behind the observed depth."}
+      visibility_tolerance: {type: number, exclusiveMinimum: 0, default: 0.01,
+                             description: "A contact point is seen when the view's depth there is within this (m)."}
+      min_surface_points: {type: integer, minimum: 0, default: 30,
+                           description: "Templates with fewer observed points are rejected (paper: 30)."}
 $defs:
   range:
     type: array

@@ -1,0 +1,156 @@
+"""Labels, hypothesis sets and the train/test split: from per-object files to training input.
+
+- binarize: y = +1 where p > threshold (paper: 0.9), else −1 (NaN p, no valid trial, is −1);
+- split: objects, never views, go to train or test within each group, seeded and stratified
+  by whether the object has any positive grasp;
+- sets: a hypothesis set is the templates of one view of one object whose normal-to-view
+  angle is at most `max_angle_deg`; each hypothesis carries the labels of its two stand-off
+  grasps. Index kinds per set and stand-off (paper Sec. IV): I+ only positives, I− at least
+  one negative, I+− both (a set in I+− is also in I−).
+Training input: one contiguous float16 array per (group, split), `{group}_{split}.npy`, read
+with one memory map, and a Parquet index `{group}_{split}.parquet` whose row k describes
+array row k."""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from topgrasp import io
+from topgrasp.sources import GROUPS
+
+SPLITS = ("train", "test")
+
+
+def binarize(labels: pd.DataFrame, threshold: float) -> pd.Series:
+    return pd.Series(np.where(labels["p"] > threshold, 1, -1), index=labels.index,
+                     dtype=np.int8, name="y")
+
+
+def split_objects(objects: pd.DataFrame, test_fraction: float, seed: int) -> pd.DataFrame:
+    """Assign each object (columns object, group, has_positive) to train or test.
+
+    Within each (group, has_positive) stratum a seeded permutation sends round(fraction · n)
+    objects to test; a group with at least two objects always keeps one in each split."""
+    rng = np.random.default_rng(seed)
+    table = objects.sort_values("object").reset_index(drop=True)
+    table["split"] = "train"
+    for group in GROUPS:
+        in_group = table.index[table["group"] == group]
+        for positive in (True, False):
+            stratum = in_group[table.loc[in_group, "has_positive"] == positive]
+            order = rng.permutation(len(stratum))
+            n_test = int(round(test_fraction * len(stratum)))
+            table.loc[stratum[order[:n_test]], "split"] = "test"
+        splits = table.loc[in_group, "split"]
+        if len(in_group) >= 2 and splits.nunique() == 1:  # tiny group: force one each way
+            table.loc[in_group[rng.integers(len(in_group))],
+                      "split"] = "test" if splits.iloc[0] == "train" else "train"
+    return table[["object", "group", "split"]]
+
+
+def hypothesis_table(index: pd.DataFrame, labels: pd.DataFrame, max_angle_deg: float):
+    """Template rows within the angle limit, with set ids and both stand-offs' labels."""
+    keep = index["angle"] <= np.deg2rad(max_angle_deg)
+    table = index[keep].copy()
+    y = labels.set_index(["object", "grasp_id"])["y"]
+    for k in (0, 1):
+        table[f"y{k}"] = y.loc[list(zip(table["object"], table[f"grasp_id_{k}"],
+                                        strict=True))].to_numpy()
+    table["set"] = table["object"] + "/" + table["view"].astype(str)
+    for k in (0, 1):
+        positives = (table[f"y{k}"] > 0).groupby(table["set"]).transform("any")
+        negatives = (table[f"y{k}"] < 0).groupby(table["set"]).transform("any")
+        table[f"kind{k}"] = np.select([positives & negatives, positives], ["+-", "+"], "-")
+    return table, keep.to_numpy()
+
+
+def statistics(table: pd.DataFrame, group: str, split: str, objects: int) -> dict:
+    """One row of stats.csv for one (group, split), stand-off 0 labels (as Table 5)."""
+    sets = table.drop_duplicates("set")
+    n = len(table)
+    positives = int((table["y0"] > 0).sum())
+    return {
+        "group": group, "split": split, "objects": objects, "sets": len(sets),
+        "hypotheses": n, "positives": positives,
+        "data_ratio": positives / n if n else float("nan"),
+        "sets_with_positive": float((sets["kind0"] != "-").mean()) if len(sets) else float("nan"),
+        "sets_I+": int((sets["kind0"] == "+").sum()),
+        "sets_I-": int((sets["kind0"] != "+").sum()),
+        "sets_I+-": int((sets["kind0"] == "+-").sum()),
+        "positives_standoff1": int((table["y1"] > 0).sum()),
+    }
+
+
+def add_arguments(parser) -> None:
+    sub = parser.add_subparsers(dest="step", required=True)
+    b = sub.add_parser("binarize", help="labels with y from p")
+    b.add_argument("--labels", nargs="+", required=True)
+    b.add_argument("--out", required=True)
+    s = sub.add_parser("split", help="objects to train / test")
+    s.add_argument("--catalog", required=True)
+    s.add_argument("--labels", required=True, help="binarized labels")
+    s.add_argument("--out", required=True)
+    d = sub.add_parser("sets", help="hypothesis sets, arrays and statistics")
+    d.add_argument("--index", nargs="+", required=True, help="templates index of each object")
+    d.add_argument("--labels", required=True)
+    d.add_argument("--split", required=True)
+    d.add_argument("--out-dir", required=True)
+
+
+def run(args) -> None:
+    if args.step == "binarize":
+        frames = []
+        for path in args.labels:
+            labels = pd.read_parquet(path)
+            labels.insert(0, "object", Path(path).stem)
+            frames.append(labels)
+        table = pd.concat(frames, ignore_index=True)
+        table["y"] = binarize(table, args.config["labels"]["threshold"])
+        io.write_parquet(args.out, table[["object", "grasp_id", "p", "y"]])
+    elif args.step == "split":
+        catalog = pd.read_csv(args.catalog)
+        catalog = catalog[catalog["status"] == "ok"]
+        labels = pd.read_parquet(args.labels)
+        positive = labels.groupby("object")["y"].max() > 0
+        objects = catalog[["object", "group"]].assign(
+            has_positive=catalog["object"].map(positive).fillna(False).astype(bool))
+        split = args.config["split"]
+        io.write_csv(args.out, split_objects(objects, split["test_fraction"], args.config["seed"]))
+    else:
+        write_sets(args)
+
+
+def write_sets(args) -> None:
+    settings = args.config["sets"]
+    labels = pd.read_parquet(args.labels)
+    split = pd.read_csv(args.split).set_index("object")
+    out = Path(args.out_dir)
+    rows = []
+    for group in GROUPS:
+        for name in SPLITS:
+            objects = split.index[(split["group"] == group) & (split["split"] == name)]
+            tables, arrays = [], []
+            for path in args.index:
+                obj = Path(path).stem
+                if obj not in objects:
+                    continue
+                table, keep = hypothesis_table(pd.read_parquet(path), labels,
+                                               settings["max_angle_deg"])
+                with np.load(Path(path).with_suffix(".npz")) as data:
+                    arrays.append(data["templates"][keep])
+                tables.append(table)
+            table = pd.concat(tables, ignore_index=True) if tables else None
+            array = np.concatenate(arrays) if arrays else None
+            if table is None:
+                rows.append({"group": group, "split": name, "objects": 0})
+                array = np.zeros((0, 3, 1, 1), np.float16)
+                table = pd.DataFrame(columns=["set", "object", "view", "y0", "y1"])
+            else:
+                rows.append(statistics(table, group, name, len(objects)))
+            with io.atomic_path(out / f"{group}_{name}.npy") as tmp:
+                np.save(tmp, np.ascontiguousarray(array, dtype=np.float16))
+            io.write_parquet(out / f"{group}_{name}.parquet", table.reset_index(drop=True))
+    stats = pd.DataFrame(rows)
+    io.write_csv(out / "stats.csv", stats)
+    print(stats.to_string(index=False))

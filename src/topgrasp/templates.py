@@ -1,0 +1,161 @@
+"""Local shape templates (Herzog et al. 2014; Kappler et al. 2015): one per visible grasp.
+
+For every view and every contact point seen in it, a square H×W grid on the plane through the
+contact point, z along the surface normal (= −approach), x along the hand's closing axis
+(the roll). Three channels, from that view's noisy cloud and depth image only, never the mesh:
+
+- surface: the highest observed point in each cell, as (h + r) / 2r for heights h in [−r, r]
+  along the normal (r = height_range); 0 where the cell holds no point;
+- occlusion: for cells without points, the share of `column_samples` heights in [−r, r] above
+  the cell centre that lie behind observed surface as seen from the camera ("fog");
+- free: for cells without points, the share of those samples seen to be empty space.
+Templates with fewer than `min_surface_points` points are rejected (the paper uses 30).
+The two stand-offs of a (point, roll) share one template; its row names both grasp ids."""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.spatial import cKDTree
+
+from topgrasp import io
+from topgrasp.catalog import rejected_reason
+from topgrasp.geometry import hand_rotation
+
+INDEX_COLUMNS = ["object", "view", "point_id", "roll_id", "grasp_id_0", "grasp_id_1", "angle",
+                 "surface_points"]
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--object", required=True)
+    parser.add_argument("--views", required=True, help="views npz")
+    parser.add_argument("--grasps", required=True, help="grasps parquet")
+    parser.add_argument("--mesh", required=True, help="mesh folder (to skip rejected objects)")
+    parser.add_argument("--out", required=True, help="templates npz")
+    parser.add_argument("--index", required=True, help="templates index parquet")
+    parser.add_argument("--figure", required=True, help="picture of a few templates (PNG)")
+
+
+def template_frames(grasps: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """Contact points (N,3) and template axes (N,3,3; columns x, y, z) of stand-off-0 grasps."""
+    contact = grasps[["contact_x", "contact_y", "contact_z"]].to_numpy()
+    normal = grasps[["normal_x", "normal_y", "normal_z"]].to_numpy()
+    hand = hand_rotation(-normal, grasps["roll"].to_numpy())
+    # Same closing axis x, z flipped onto the outward normal, y flipped to stay right-handed.
+    axes = hand * np.array([1.0, -1.0, -1.0])
+    return contact, axes
+
+
+def visible(contact, normal, pose, intrinsics, depth, tolerance):
+    """Which contact points the camera sees: in front, inside the image, on the observed
+    surface (depth within `tolerance`) and facing the camera. Also returns the angle between
+    each normal and the direction to the camera."""
+    to_camera = pose[:3, 3] - contact
+    angle = np.arccos(np.clip(np.sum(normal * to_camera, axis=1)
+                              / np.linalg.norm(to_camera, axis=1), -1.0, 1.0))
+    z, row, col, inside = project(contact, pose, intrinsics, depth.shape)
+    observed = np.zeros(len(contact))
+    observed[inside] = depth[row[inside], col[inside]]
+    seen = inside & (observed > 0) & (np.abs(observed - z) < tolerance) & (angle < np.pi / 2)
+    return seen, angle
+
+
+def project(points, pose, intrinsics, shape):
+    """Depth along the optical axis, pixel row and column, and whether the pixel is inside."""
+    camera = (points - pose[:3, 3]) @ pose[:3, :3]
+    z = camera[..., 2]
+    safe_z = np.where(z > 1e-9, z, 1.0)
+    col = np.floor(intrinsics[0, 0] * camera[..., 0] / safe_z + intrinsics[0, 2] + 0.5)
+    row = np.floor(intrinsics[1, 1] * camera[..., 1] / safe_z + intrinsics[1, 2] + 0.5)
+    inside = (z > 1e-9) & (col >= 0) & (col < shape[1]) & (row >= 0) & (row < shape[0])
+    return z, np.where(inside, row, 0).astype(np.int64), np.where(inside, col, 0).astype(
+        np.int64), inside
+
+
+def extract(points, pose, intrinsics, depth, contact, axes, settings):
+    """Templates (N,3,H,W float32) and surface-point counts (N,) for N template frames."""
+    size, extent = settings["size"], settings["extent"]
+    radius = settings["height_range"]
+    n = len(contact)
+    cells = size * size
+    cell = extent / size
+    # Surface: every observed point near each contact, in template coordinates.
+    tree = cKDTree(points)
+    neighbours = tree.query_ball_point(contact, r=np.sqrt(2 * (extent / 2) ** 2 + radius**2))
+    counts = np.fromiter((len(x) for x in neighbours), dtype=np.int64, count=n)
+    template = np.repeat(np.arange(n), counts)
+    point = np.concatenate([np.asarray(x, dtype=np.int64) for x in neighbours] + [np.zeros(0,
+                                                                                  np.int64)])
+    local = np.einsum("nj,njk->nk", points[point] - contact[template], axes[template])
+    i = np.floor((local[:, 0] + extent / 2) / cell).astype(np.int64)
+    j = np.floor((local[:, 1] + extent / 2) / cell).astype(np.int64)
+    keep = (i >= 0) & (i < size) & (j >= 0) & (j < size) & (np.abs(local[:, 2]) <= radius)
+    flat = template[keep] * cells + j[keep] * size + i[keep]
+    surface = np.zeros(n * cells)
+    np.maximum.at(surface, flat, (local[keep, 2] + radius) / (2 * radius))
+    surface_points = np.bincount(template[keep], minlength=n)
+
+    # Occlusion and free space: sample a column above each cell centre, ask the depth image.
+    centres = (np.arange(size) + 0.5) * cell - extent / 2
+    heights = np.linspace(-radius, radius, settings["column_samples"])
+    jj, ii, kk = np.meshgrid(centres, centres, heights, indexing="ij")
+    offsets = np.stack([ii, jj, kk], axis=-1).reshape(-1, 3)  # (cells*K, 3) in template frame
+    samples = contact[:, None, :] + offsets[None] @ axes.transpose(0, 2, 1)
+    z, row, col, inside = project(samples, pose, intrinsics, depth.shape)
+    observed = depth[row, col]
+    hidden = ~inside | ((observed > 0) & (z > observed + settings["occlusion_margin"]))
+    hidden = hidden.reshape(n, cells, len(heights)).mean(axis=2).ravel()
+    empty = surface == 0
+    occlusion = np.where(empty, hidden, 0.0)
+    free = np.where(empty, 1.0 - hidden, 0.0)
+    stacked = np.stack([surface, occlusion, free], axis=0).reshape(3, n, size, size)
+    return stacked.transpose(1, 0, 2, 3).astype(np.float32), surface_points
+
+
+def object_templates(name, views, grasps: pd.DataFrame, settings):
+    """All accepted templates of one object: array (N,3,H,W float16) and index rows."""
+    base = grasps[grasps["standoff_id"] == 0].reset_index(drop=True)
+    other = grasps[grasps["standoff_id"] == 1].set_index(["point_id", "roll_id"])["grasp_id"]
+    contact, axes = template_frames(base)
+    normal = axes[:, :, 2]
+    arrays, rows = [], []
+    for v in range(len(views["camera_poses"])):
+        pose, depth = views["camera_poses"][v], views["depth"][v]
+        points = views["points"][views["view_offsets"][v]:views["view_offsets"][v + 1]]
+        seen, angle = visible(contact, normal, pose, views["intrinsics"], depth,
+                              settings["visibility_tolerance"])
+        if not seen.any() or len(points) == 0:
+            continue
+        template, count = extract(points, pose, views["intrinsics"], depth, contact[seen],
+                                  axes[seen], settings)
+        accepted = count >= settings["min_surface_points"]
+        chosen = base[seen][accepted]
+        arrays.append(template[accepted].astype(np.float16))
+        rows.append(pd.DataFrame({
+            "object": name, "view": v, "point_id": chosen["point_id"].to_numpy(),
+            "roll_id": chosen["roll_id"].to_numpy(), "grasp_id_0": chosen["grasp_id"].to_numpy(),
+            "grasp_id_1": other.loc[list(zip(chosen["point_id"], chosen["roll_id"],
+                                             strict=True))].to_numpy(),
+            "angle": angle[seen][accepted], "surface_points": count[accepted],
+        }))
+    size = settings["size"]
+    if not arrays:
+        return np.zeros((0, 3, size, size), np.float16), pd.DataFrame(columns=INDEX_COLUMNS)
+    return np.concatenate(arrays), pd.concat(rows, ignore_index=True)
+
+
+def run(args) -> None:
+    settings = args.config["templates"]
+    reason = rejected_reason(args.mesh)
+    grasps = pd.read_parquet(args.grasps)
+    if reason:
+        grasps = grasps.iloc[:0]
+    with np.load(args.views) as data:
+        views = {key: data[key] for key in data.files}
+    templates, index = object_templates(args.object, views, grasps, settings)
+    io.write_npz(args.out, templates=templates)
+    io.write_parquet(args.index, index)
+    from topgrasp.figures import plot_templates
+
+    plot_templates(Path(args.figure), args.object, views, templates, index)
+    print(f"{len(templates)} templates from {index['view'].nunique()} views")

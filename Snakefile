@@ -20,10 +20,13 @@ include: "workflow/rules/meshes.smk"
 include: "workflow/rules/views.smk"
 include: "workflow/rules/grasps.smk"
 include: "workflow/rules/simulate.smk"
+include: "workflow/rules/templates.smk"
+include: "workflow/rules/dataset.smk"
 
 
 rule all:
     input:
         "results/catalog.csv",
         DATA_OUTPUTS,
+        "results/dataset/stats.csv",
     default_target: True

@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -14,7 +15,8 @@ SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 
 
 def snakemake(workdir, *args, configfile=ROOT / "config" / "smoke.yaml", check=True):
-    command = [*SNAKEMAKE, "--directory", str(workdir), "--configfile", str(configfile), *args]
+    # --configfile takes several files: it goes last, or it would swallow the target.
+    command = [*SNAKEMAKE, "--directory", str(workdir), *args, "--configfile", str(configfile)]
     result = subprocess.run(command, capture_output=True, text=True, timeout=900)
     if check and result.returncode != 0:
         raise AssertionError(f"snakemake failed:\n{result.stdout[-3000:]}\n{result.stderr[-3000:]}")
@@ -54,6 +56,7 @@ def test_dry_run_shows_the_whole_dag(tmp_path):
         assert any(line.split() == [rule, str(objects)] for line in out.splitlines()), rule
 
 
+PER_OBJECT_RULES = ("preprocess", "render", "grasps", "simulate", "templates")
 DATA_FILES = ["results/catalog.csv", "results/grasps/*.parquet", "results/labels/*.parquet"]
 
 
@@ -79,9 +82,45 @@ def test_smoke_run_produces_every_stage_output(smoke_runs):
         labels = pd.read_parquet(workdir / "results" / f"labels/{name}.parquet")
         grasps = pd.read_parquet(workdir / "results" / f"grasps/{name}.parquet")
         assert labels["grasp_id"].tolist() == grasps["grasp_id"].tolist()
-    for rule in ("preprocess", "render", "simulate"):
+    for rule in ("preprocess", "render", "simulate", "templates"):
         assert len(list((workdir / "results" / "benchmarks" / rule).glob("*.tsv"))) == len(catalog)
-    assert len(list((workdir / "logs").rglob("*.log"))) == 4 * len(catalog) + 1
+    for rule in PER_OBJECT_RULES:
+        assert len(list((workdir / "logs" / rule).glob("*.log"))) == len(catalog), rule
+    for name in ("catalog.log", "dataset/binarize.log", "dataset/split.log", "dataset/sets.log"):
+        assert (workdir / "logs" / name).exists(), name
+
+
+@pytest.mark.slow
+def test_smoke_run_writes_training_arrays_and_statistics(smoke_runs):
+    dataset = smoke_runs[0] / "results" / "dataset"
+    stats = pd.read_csv(dataset / "stats.csv")
+    assert set(stats["group"]) == {"bottles", "small", "medium", "large"}
+    train = stats[stats["split"] == "train"].set_index("group")
+    assert (train["hypotheses"] > 0).all()
+    for row in stats.itertuples():
+        array = np.load(dataset / f"{row.group}_{row.split}.npy", mmap_mode="r")
+        index = pd.read_parquet(dataset / f"{row.group}_{row.split}.parquet")
+        assert array.dtype == np.float16 and len(array) == len(index)
+        if len(index):
+            assert array.shape[1:] == (3, 32, 32) and array.flags["C_CONTIGUOUS"]
+            assert set(index["y0"]) <= {-1, 1} and index["set"].notna().all()
+
+
+def jobs_to_run(workdir, **overrides):
+    """The rules `snakemake -n` would run after changing the smoke config's `overrides`."""
+    config = write_config(workdir / "changed.yaml", **overrides)
+    out = snakemake(workdir, "-n", "all", configfile=config).stdout
+    if "Job stats:" not in out:
+        return set()  # nothing to be done
+    table = out[out.index("Job stats:"):].split("\n\n")[0].splitlines()[3:]
+    return {line.split()[0] for line in table} - {"total"}
+
+
+@pytest.mark.slow
+def test_label_threshold_reruns_binarize_onward_never_the_simulation(smoke_runs):
+    assert jobs_to_run(smoke_runs[0]) == set()
+    rerun = jobs_to_run(smoke_runs[0], labels={"threshold": 0.5})
+    assert rerun == {"binarize", "split", "sets", "all"}
 
 
 @pytest.mark.slow

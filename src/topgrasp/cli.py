@@ -15,6 +15,8 @@ STAGES = {
     "render": "views",
     "grasps": "grasps",
     "simulate": "simulate",
+    "templates": "templates",
+    "dataset": "dataset",
 }
 
 

@@ -16,12 +16,11 @@ the object floating free at the origin and gravity off:
 
 K trials per grasp: the first at the grasp pose, the others with the pose perturbed and the
 object's friction scaled at random. p = successes / valid trials (NaN when none is valid).
-The random stream comes from the seed and the object's name, so an object's labels do not
-depend on which other objects are in the job."""
+The random stream comes from the object's own seed (topgrasp.sources.object_seed), so an
+object's labels do not depend on which other objects are in the run."""
 
-import copy
+import math
 import sys
-import zlib
 from importlib import resources
 from pathlib import Path
 
@@ -35,88 +34,34 @@ from topgrasp import io
 OUTCOMES = ("collision", "no_contact", "slipped", "success", "invalid")
 LABEL_COLUMNS = ("grasp_id", "trials", "valid", *OUTCOMES, "p")
 
-DEFAULTS = {
-    "seed": 0,
-    "gripper": {
-        "max_opening": 0.085,  # m, distance between the open fingers' inner faces
-        "finger_length": 0.05,  # m, must match the URDF's fingers
-        "finger_force": 20.0,  # N, force limit of each finger's motor
-        "closing_speed": 0.1,  # m/s of each finger while closing
-        "hand_force": 300.0,  # N, force limit of the constraint that moves the hand
-    },
-    "simulation": {
-        "trials": 5,  # K trials per grasp, the first unperturbed
-        "timestep": 1.0 / 240.0,
-        "solver_iterations": 50,
-        "position_noise": 0.005,  # m, std of each axis of the position perturbation
-        "angle_noise_deg": 5.0,  # std of each axis of the rotation-vector perturbation
-        "friction_scale": [0.7, 1.3],  # uniform range of the friction factor
-        "pregrasp_clearance": 0.01,  # m, fingertips outside the contact point at the start
-        "contact_tolerance": 0.0005,  # m, hand-object distance that counts as touching
-        "close_time": 0.5,  # s, longest closing phase
-        "settle_speed": 0.005,  # m/s, fingers slower than this (and in contact) have closed
-        "gravity": 9.81,
-        "gravity_direction": "approach",  # "approach" (pulls the object out of the hand) or "-z"
-        "lift_height": 0.1,  # m, against gravity
-        "lift_time": 0.5,  # s
-        "shake_amplitude": 0.02,  # m, peak-to-peak travel along the lift axis
-        "shake_frequency": 4.0,  # Hz
-        "shake_cycles": 2,
-        "check_interval": 4,  # steps between contact and sanity checks
-        "max_speed": 10.0,  # m/s, object speed above which the trial is invalid
-    },
-}
-
 GRIPPER_URDF = resources.files("topgrasp") / "data" / "gripper.urdf"
 FINGERS = (0, 1)  # joint (= link) indices of the right and left finger in gripper.urdf
+MAX_SWEEPS = 50  # getClosestPoints queries per approach sweep
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("--urdf", required=True, help="the object's URDF (object frame)")
     parser.add_argument("--grasps", required=True, help="grasps parquet")
+    parser.add_argument("--seed", type=int, required=True, help="the object's own seed")
     parser.add_argument("--out", required=True, help="labels parquet")
-    parser.add_argument("--object", default=None,
-                        help="object name for the random stream (default: the URDF's folder)")
 
 
 def run(args) -> None:
-    grasps = pd.read_parquet(args.grasps)
-    name = args.object or Path(args.urdf).resolve().parent.name
-    labels = simulate_grasps(args.urdf, grasps, args.config, name)
+    grasps = pd.read_parquet(args.grasps)  # empty for an object rejected in preprocessing
+    name = Path(args.urdf).resolve().parent.name
+    labels = simulate_grasps(args.urdf, grasps, args.config, np.random.default_rng(args.seed),
+                             name)
     io.write_parquet(args.out, labels)
     print(f"{name}: {len(labels)} grasps, {int(labels['success'].sum())} successful trials of "
           f"{int(labels['trials'].sum())}, mean p {labels['p'].mean():.3f}")
 
 
-def merge_config(config: dict | None) -> dict:
-    """DEFAULTS with the stage's settings ({"seed", "gripper", "simulation"}) laid over them."""
-    merged = copy.deepcopy(DEFAULTS)
-    for key, value in (config or {}).items():
-        if key not in merged:
-            raise ValueError(f"unknown simulate setting {key!r}")
-        if isinstance(merged[key], dict):
-            unknown = set(value) - set(merged[key])
-            if unknown:
-                raise ValueError(f"unknown {key} settings: {sorted(unknown)}")
-            merged[key].update(value)
-        else:
-            merged[key] = value
-    return merged
-
-
-def object_rng(seed: int, object_name: str) -> np.random.Generator:
-    # crc32, not hash(): Python salts str hashes per process.
-    return np.random.default_rng([int(seed), zlib.crc32(object_name.encode())])
-
-
-def perturbations(n_grasps: int, config: dict | None, object_name: str):
+def perturbations(n_grasps: int, config: dict, rng: np.random.Generator):
     """Random draws for trials 1..K-1 of each grasp: position offsets (N,K-1,3), rotation
     vectors (N,K-1,3) and friction factors (N,K-1). All drawn up front, so they depend only
-    on the seed, the object name and the number of grasps, never on trial outcomes."""
-    cfg = merge_config(config)
-    sim = cfg["simulation"]
-    shape = (n_grasps, max(int(sim["trials"]) - 1, 0))
-    rng = object_rng(cfg["seed"], object_name)
+    on the object's seed and the number of grasps, never on trial outcomes."""
+    sim = config["simulation"]
+    shape = (n_grasps, sim["trials"] - 1)
     offsets = rng.normal(0.0, sim["position_noise"], (*shape, 3))
     rotvecs = rng.normal(0.0, np.radians(sim["angle_noise_deg"]), (*shape, 3))
     low, high = sim["friction_scale"]
@@ -136,11 +81,19 @@ def perturb_pose(pos: np.ndarray, quat: np.ndarray, offset: np.ndarray, rotvec: 
     return np.asarray(pos, dtype=float) + offset, product
 
 
+def trial_poses(pos, quat, offsets, rotvecs, friction):
+    """The K trials of one grasp as (pos, quat, friction_scale): the grasp itself, then one
+    per row of its perturbations."""
+    yield np.asarray(pos, dtype=float), np.asarray(quat, dtype=float), 1.0
+    for offset, rotvec, scale in zip(offsets, rotvecs, friction, strict=True):
+        yield *perturb_pose(pos, quat, offset, rotvec), float(scale)
+
+
 class GraspSimulator:
     """One pybullet DIRECT client holding the hand and one object, reused for all its trials."""
 
-    def __init__(self, object_urdf, config: dict | None = None):
-        cfg = merge_config(config)
+    def __init__(self, object_urdf, config: dict):
+        cfg = config
         grip, sim = cfg["gripper"], cfg["simulation"]
         self.config = cfg
         self.dt = float(sim["timestep"])
@@ -152,18 +105,22 @@ class GraspSimulator:
         self.closing_speed = float(grip["closing_speed"])
         self.clearance = float(sim["pregrasp_clearance"])
         self.tolerance = float(sim["contact_tolerance"])
-        self.max_sweeps = 50
         self.close_steps = max(round(sim["close_time"] / self.dt), 1)
         self.settle_speed = float(sim["settle_speed"])
         self.max_speed = float(sim["max_speed"])
         self.gravity = float(sim["gravity"])
-        if sim["gravity_direction"] not in ("approach", "-z"):
-            raise ValueError(f"gravity_direction must be 'approach' or '-z', "
-                             f"not {sim['gravity_direction']!r}")
         self.gravity_along_approach = sim["gravity_direction"] == "approach"
         self.lift_profile = _lift_profile(sim, self.dt)
 
-        self.client = c = p.connect(p.DIRECT)
+        self.client = p.connect(p.DIRECT)
+        try:
+            self._load(object_urdf, sim)
+        except BaseException:
+            self.close()  # no client left behind by a bad URDF or setting
+            raise
+
+    def _load(self, object_urdf, sim: dict) -> None:
+        c = self.client
         p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSubSteps=0,
                                     numSolverIterations=int(sim["solver_iterations"]),
                                     deterministicOverlappingPairs=1, physicsClientId=c)
@@ -212,7 +169,8 @@ class GraspSimulator:
     # -- trial ----------------------------------------------------------------------------
 
     def trial(self, pos, quat, friction_scale: float = 1.0) -> tuple[str, int]:
-        """One grasp attempt at palm pose (pos, quat) in the object frame.
+        """One grasp attempt at palm pose (pos, quat) in the object frame (quaternion in
+        pybullet's x, y, z, w order), the object's friction scaled by `friction_scale`.
 
         Returns (outcome, physics steps taken); outcome is one of OUTCOMES."""
         pos = np.asarray(pos, dtype=float)
@@ -231,7 +189,8 @@ class GraspSimulator:
         at, touched = self._sweep(pos - travel * approach, approach, travel, quat)
         if touched == "collision":
             return "collision", 0
-        self._hold(at, quat)
+        p.changeConstraint(self.constraint, at.tolist(), quat, maxForce=self.hand_force,
+                           physicsClientId=self.client)  # pin the hand where it stopped
 
         # 3. Close the fingers, gravity still off.
         c, hand, step = self.client, self.hand, p.stepSimulation
@@ -299,7 +258,7 @@ class GraspSimulator:
         None | "palm" | "collision")."""
         c, hand, obj = self.client, self.hand, self.object
         moved = 0.0
-        for i in range(self.max_sweeps):
+        for i in range(MAX_SWEEPS):
             at = start + moved * approach
             p.resetBasePositionAndOrientation(hand, at.tolist(), quat, physicsClientId=c)
             left = travel - moved
@@ -311,18 +270,12 @@ class GraspSimulator:
             distance = min(point[8] for point in points)
             if i == 0 and distance < 0:
                 return at, "collision"  # the pre-grasp pose already intersects the object
-            if distance <= self.tolerance or i == self.max_sweeps - 1:
-                # Still apart after max_sweeps (a grazing approach) counts as touching too.
-                near = {point[3] for point in points if point[8] <= distance + self.tolerance}
+            if distance <= self.tolerance or i == MAX_SWEEPS - 1:
+                # Still apart after MAX_SWEEPS jumps (a grazing approach): touching too.
+                reach = max(distance, self.tolerance)
+                near = {point[3] for point in points if point[8] <= reach}
                 return at, "palm" if near == {-1} else "collision"
             moved += min(distance - self.tolerance / 2, left)
-
-    def _hold(self, at: np.ndarray, quat: list) -> None:
-        """Pin the hand at (at, quat): move the constraint target there too."""
-        c = self.client
-        p.resetBasePositionAndOrientation(self.hand, at.tolist(), quat, physicsClientId=c)
-        p.changeConstraint(self.constraint, at.tolist(), quat, maxForce=self.hand_force,
-                           physicsClientId=c)
 
     def _both_fingers_touch(self) -> bool:
         # Contact points of the last step; bullet reports only touching (distance <= 0) ones.
@@ -331,11 +284,13 @@ class GraspSimulator:
         return FINGERS[0] in links and FINGERS[1] in links
 
     def _sane(self) -> bool:
+        """Finite object pose and speed within max_speed (plain Python: this runs often)."""
         c = self.client
         position, orientation = p.getBasePositionAndOrientation(self.object, physicsClientId=c)
-        velocity = p.getBaseVelocity(self.object, physicsClientId=c)[0]
-        return (np.all(np.isfinite(position)) and np.all(np.isfinite(orientation))
-                and np.dot(velocity, velocity) <= self.max_speed**2)
+        vx, vy, vz = p.getBaseVelocity(self.object, physicsClientId=c)[0]
+        # A NaN speed fails the comparison too.
+        return (all(map(math.isfinite, position + orientation))
+                and vx * vx + vy * vy + vz * vz <= self.max_speed**2)
 
 
 def _lift_profile(sim: dict, dt: float) -> np.ndarray:
@@ -351,27 +306,26 @@ def _lift_profile(sim: dict, dt: float) -> np.ndarray:
     return np.concatenate([lift, shake])
 
 
-def simulate_grasps(urdf_path, grasps: pd.DataFrame, config: dict | None,
-                    object_name: str, progress: bool = True) -> pd.DataFrame:
-    """Labels (columns LABEL_COLUMNS, one row per grasp in order) for one object's grasps."""
-    cfg = merge_config(config)
-    k = int(cfg["simulation"]["trials"])
-    if k < 1:
-        raise ValueError("simulation.trials must be at least 1")
+def simulate_grasps(urdf_path, grasps: pd.DataFrame, config: dict, rng: np.random.Generator,
+                    object_name: str = "", progress: bool = True) -> pd.DataFrame:
+    """Labels (columns LABEL_COLUMNS, one row per grasp in order) for one object's grasps.
+
+    config: the validated config (keys gripper, simulation); rng: seeded with the object's
+    own seed, so its labels do not depend on which other objects are in the run."""
+    cfg = config
+    k = cfg["simulation"]["trials"]
     n = len(grasps)
     counts = {outcome: np.zeros(n, dtype=np.int64) for outcome in OUTCOMES}
     if n:
         positions = grasps[["pos_x", "pos_y", "pos_z"]].to_numpy(dtype=float)
         quats = grasps[["quat_x", "quat_y", "quat_z", "quat_w"]].to_numpy(dtype=float)
-        offsets, rotvecs, friction = perturbations(n, cfg, object_name)
+        offsets, rotvecs, friction = perturbations(n, cfg, rng)
         with GraspSimulator(urdf_path, cfg) as sim:
             for g in tqdm(range(n), desc=object_name, unit="grasp", file=sys.stderr,
                           disable=not progress):
-                outcome, _ = sim.trial(positions[g], quats[g])
-                counts[outcome][g] += 1
-                for t in range(k - 1):
-                    pos, quat = perturb_pose(positions[g], quats[g], offsets[g, t], rotvecs[g, t])
-                    outcome, _ = sim.trial(pos, quat, friction[g, t])
+                for pose in trial_poses(positions[g], quats[g], offsets[g], rotvecs[g],
+                                        friction[g]):
+                    outcome, _ = sim.trial(*pose)
                     counts[outcome][g] += 1
     valid = k - counts["invalid"]
     with np.errstate(invalid="ignore", divide="ignore"):

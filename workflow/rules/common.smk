@@ -3,7 +3,8 @@ import json
 
 from snakemake.exceptions import WorkflowError
 
-from topgrasp.sources import ConfigError, list_objects
+from topgrasp.dataset import SPLITS
+from topgrasp.sources import GROUPS, ConfigError, list_objects
 
 try:
     OBJECTS = list_objects(config).set_index("object")
@@ -32,3 +33,5 @@ def source_mesh(wildcards):
 DATA_OUTPUTS = expand(
     ["results/views/{object}.npz", "results/labels/{object}.parquet"], object=OBJECTS.index
 )
+DATASET_ARRAYS = expand("results/dataset/{group}_{split}.npy", group=GROUPS, split=SPLITS)
+DATASET_INDEXES = expand("results/dataset/{group}_{split}.parquet", group=GROUPS, split=SPLITS)

@@ -6,6 +6,7 @@ rule simulate:
         "results/labels/{object}.parquet",
     params:
         config=stage_config("gripper", "simulation"),
+        seed=object_field("seed"),
     conda:
         "../envs/topgrasp.yaml"
     log:
@@ -13,6 +14,6 @@ rule simulate:
     benchmark:
         "results/benchmarks/simulate/{object}.tsv"
     shell:
-        "topgrasp simulate --config {params.config:q} --object {wildcards.object:q}"
+        "topgrasp simulate --config {params.config:q} --seed {params.seed}"
         " --urdf {input.mesh:q}/object.urdf --grasps {input.grasps:q}"
         " --out {output:q} > {log:q} 2>&1"

@@ -127,12 +127,60 @@ properties:
                    description: Dense samples per contact point before farthest-point thinning.}
   gripper:
     type: object
+    additionalProperties: false
     default: {}
-    description: The parallel-jaw hand (topgrasp/data/gripper.urdf).
+    description: The parallel-jaw hand (src/topgrasp/data/gripper.urdf; geometry must match it).
+    properties:
+      max_opening: {type: number, exclusiveMinimum: 0, default: 0.085,
+                    description: Distance (m) between the open fingers' inner faces.}
+      finger_length: {type: number, exclusiveMinimum: 0, default: 0.05,
+                      description: Finger length (m) beyond the palm; checked against the URDF.}
+      finger_force: {type: number, exclusiveMinimum: 0, default: 20.0,
+                     description: Force limit (N) of each finger's motor.}
+      closing_speed: {type: number, exclusiveMinimum: 0, default: 0.1,
+                      description: Speed (m/s) of each finger while closing.}
+      hand_force: {type: number, exclusiveMinimum: 0, default: 300.0,
+                   description: Force limit (N) of the constraint that moves the hand.}
   simulation:
     type: object
+    additionalProperties: false
     default: {}
-    description: Grasp trials in pybullet.
+    description: Grasp trials in pybullet (docs/simulation.md).
+    properties:
+      trials: {type: integer, minimum: 1, default: 5,
+               description: K trials per grasp; the first unperturbed, p = successes / valid trials.}
+      timestep: {type: number, exclusiveMinimum: 0, default: 0.004166666666666667,
+                 description: Physics step (s), 1/240.}
+      solver_iterations: {type: integer, minimum: 1, default: 100,
+                          description: "Bullet solver iterations; labels stop changing near 100 (bullet's default is 50)."}
+      position_noise: {type: number, minimum: 0, default: 0.005,
+                       description: Std (m) of each axis of the grasp position perturbation.}
+      angle_noise_deg: {type: number, minimum: 0, default: 5.0,
+                        description: Std (degrees) of each axis of the rotation perturbation.}
+      friction_scale: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2,
+                       maxItems: 2, default: [0.7, 1.3],
+                       description: "Uniform range of the factor on the object's friction in perturbed trials."}
+      pregrasp_clearance: {type: number, minimum: 0, default: 0.01,
+                           description: Fingertips start this far (m) outside the contact point.}
+      contact_tolerance: {type: number, exclusiveMinimum: 0, default: 0.0005,
+                          description: Hand-object distance (m) that counts as touching during the approach.}
+      close_time: {type: number, exclusiveMinimum: 0, default: 0.5,
+                   description: Longest closing phase (s).}
+      settle_speed: {type: number, exclusiveMinimum: 0, default: 0.005,
+                     description: Fingers slower than this (m/s) and touching have closed.}
+      gravity: {type: number, minimum: 0, default: 9.81, description: "m/s^2, on during lift and shake."}
+      gravity_direction: {enum: ["approach", "-z"], default: "approach",
+                          description: "approach: gravity pulls the object out of the hand (every grasp tested like a top-down lift); -z: world gravity."}
+      lift_height: {type: number, minimum: 0, default: 0.1, description: Lift (m) against gravity.}
+      lift_time: {type: number, exclusiveMinimum: 0, default: 0.5, description: Duration (s) of the lift.}
+      shake_amplitude: {type: number, minimum: 0, default: 0.02,
+                        description: Peak-to-peak travel (m) of the shake along the lift axis.}
+      shake_frequency: {type: number, exclusiveMinimum: 0, default: 4.0, description: Shake frequency (Hz).}
+      shake_cycles: {type: integer, minimum: 0, default: 2, description: Number of shake cycles.}
+      check_interval: {type: integer, minimum: 1, default: 4,
+                       description: Physics steps between contact and sanity checks.}
+      max_speed: {type: number, exclusiveMinimum: 0, default: 10.0,
+                  description: Object speed (m/s) above which a trial is invalid.}
   templates:
     type: object
     additionalProperties: false
@@ -152,6 +200,30 @@ properties:
                              description: "A contact point is seen when the view's depth there is within this (m)."}
       min_surface_points: {type: integer, minimum: 0, default: 30,
                            description: "Templates with fewer observed points are rejected (paper: 30)."}
+  labels:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Binarized labels.
+    properties:
+      threshold: {type: number, minimum: 0, maximum: 1, default: 0.9,
+                  description: "y = +1 where the robustness p exceeds this, else -1 (paper: 0.9)."}
+  split:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Train / test split by object within each group.
+    properties:
+      test_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.3,
+                      description: Share of each group's objects that go to test (stratified).}
+  sets:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: Hypothesis sets (one per object view).
+    properties:
+      max_angle_deg: {type: number, exclusiveMinimum: 0, maximum: 90, default: 70.0,
+                      description: Templates whose normal is further than this from the view direction are left out of the set.}
 $defs:
   range:
     type: array

@@ -1,0 +1,56 @@
+rule binarize:
+    input:
+        expand("results/labels/{object}.parquet", object=OBJECTS.index),
+    output:
+        "results/dataset/labels.parquet",
+    params:
+        config=stage_config("labels"),
+    conda:
+        "../envs/topgrasp.yaml"
+    log:
+        "logs/dataset/binarize.log",
+    shell:
+        "topgrasp dataset --config {params.config:q} binarize --labels {input:q}"
+        " --out {output:q} > {log:q} 2>&1"
+
+
+rule split:
+    input:
+        catalog="results/catalog.csv",
+        labels="results/dataset/labels.parquet",
+    output:
+        "results/dataset/split.csv",
+    params:
+        config=stage_config("split"),
+    conda:
+        "../envs/topgrasp.yaml"
+    log:
+        "logs/dataset/split.log",
+    shell:
+        "topgrasp dataset --config {params.config:q} split --catalog {input.catalog:q}"
+        " --labels {input.labels:q} --out {output:q} > {log:q} 2>&1"
+
+
+rule sets:
+    input:
+        index=expand("results/templates/{object}.parquet", object=OBJECTS.index),
+        templates=expand("results/templates/{object}.npz", object=OBJECTS.index),
+        labels="results/dataset/labels.parquet",
+        split="results/dataset/split.csv",
+    output:
+        arrays=DATASET_ARRAYS,
+        index=DATASET_INDEXES,
+        stats="results/dataset/stats.csv",
+    params:
+        config=stage_config("sets"),
+        out_dir="results/dataset",
+    conda:
+        "../envs/topgrasp.yaml"
+    log:
+        "logs/dataset/sets.log",
+    benchmark:
+        "results/benchmarks/sets/sets.tsv"
+    shell:
+        "topgrasp dataset --config {params.config:q} sets --index {input.index:q}"
+        " --labels {input.labels:q} --split {input.split:q} --out-dir {params.out_dir:q}"
+        " > {log:q} 2>&1"

@@ -1,0 +1,22 @@
+rule templates:
+    input:
+        mesh="results/meshes/{object}",
+        views="results/views/{object}.npz",
+        grasps="results/grasps/{object}.parquet",
+    output:
+        templates="results/templates/{object}.npz",
+        index="results/templates/{object}.parquet",
+        figure="results/figures/templates_{object}.png",
+    params:
+        config=stage_config("templates"),
+    conda:
+        "../envs/topgrasp.yaml"
+    log:
+        "logs/templates/{object}.log",
+    benchmark:
+        "results/benchmarks/templates/{object}.tsv"
+    shell:
+        "topgrasp templates --config {params.config:q} --object {wildcards.object:q}"
+        " --mesh {input.mesh:q} --views {input.views:q} --grasps {input.grasps:q}"
+        " --out {output.templates:q} --index {output.index:q} --figure {output.figure:q}"
+        " > {log:q} 2>&1"

@@ -2,6 +2,6 @@
 # Every key and its default is in workflow/schemas/config.schema.yaml; set only what differs.
 seed: 0
 sources:
-  random_urdfs: 6
-  named: [duck, teddy, bunny, mug, torus, soccerball]
-  bottles: 4
+  random_urdfs: 12
+  named: [duck, teddy, bunny, mug, torus, soccerball, lego, concave_box, shape_sorter]
+  bottles: 8

@@ -119,6 +119,7 @@ def test_object_templates_index_rows_and_rejection(config):
     assert set(index["grasp_id_0"]) == set(top.loc[top["standoff_id"] == 0, "grasp_id"])
     assert set(index["grasp_id_1"]) == set(top.loc[top["standoff_id"] == 1, "grasp_id"])
     assert index["angle"].max() == pytest.approx(0.0, abs=1e-6)
+    assert (index[["row", "col"]].to_numpy() == [240, 320]).all()  # the image centre
     strict = {**config["templates"], "min_surface_points": 10**6}
     templates, index = object_templates("ball", view, grasps, strict)
     assert len(templates) == 0 and isinstance(index, pd.DataFrame)

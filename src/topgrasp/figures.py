@@ -26,9 +26,12 @@ def plot_templates(path: Path, name: str, views: dict, templates, index, count: 
     for r, k in enumerate(picks):
         row = index.iloc[k]
         depth = views["depth"][row["view"]]
-        shown = np.where(depth > 0, depth, np.nan)
-        axes[r, 0].imshow(shown, cmap="viridis")
-        axes[r, 0].set_title(f"view {row['view']}, depth", fontsize=8)
+        rows_hit, cols_hit = np.nonzero(depth > 0)
+        top, left = max(rows_hit.min() - 20, 0), max(cols_hit.min() - 20, 0)
+        crop = depth[top:rows_hit.max() + 20, left:cols_hit.max() + 20]
+        axes[r, 0].imshow(np.where(crop > 0, crop, np.nan), cmap="viridis")
+        axes[r, 0].plot(row["col"] - left, row["row"] - top, "rx", markersize=8)
+        axes[r, 0].set_title(f"view {row['view']}, depth (x: contact)", fontsize=8)
         for c, channel in enumerate(CHANNELS):
             axes[r, c + 1].imshow(templates[k, c].astype(np.float32), vmin=0, vmax=1,
                                   cmap="gray", origin="lower")

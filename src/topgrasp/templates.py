@@ -23,7 +23,7 @@ from topgrasp.catalog import rejected_reason
 from topgrasp.geometry import hand_rotation
 
 INDEX_COLUMNS = ["object", "view", "point_id", "roll_id", "grasp_id_0", "grasp_id_1", "angle",
-                 "surface_points"]
+                 "surface_points", "row", "col"]
 
 
 def add_arguments(parser) -> None:
@@ -49,7 +49,7 @@ def template_frames(grasps: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
 def visible(contact, normal, pose, intrinsics, depth, tolerance):
     """Which contact points the camera sees: in front, inside the image, on the observed
     surface (depth within `tolerance`) and facing the camera. Also returns the angle between
-    each normal and the direction to the camera."""
+    each normal and the direction to the camera, and each point's pixel (row, col)."""
     to_camera = pose[:3, 3] - contact
     angle = np.arccos(np.clip(np.sum(normal * to_camera, axis=1)
                               / np.linalg.norm(to_camera, axis=1), -1.0, 1.0))
@@ -57,7 +57,7 @@ def visible(contact, normal, pose, intrinsics, depth, tolerance):
     observed = np.zeros(len(contact))
     observed[inside] = depth[row[inside], col[inside]]
     seen = inside & (observed > 0) & (np.abs(observed - z) < tolerance) & (angle < np.pi / 2)
-    return seen, angle
+    return seen, angle, np.stack([row, col], axis=1)
 
 
 def project(points, pose, intrinsics, shape):
@@ -122,8 +122,8 @@ def object_templates(name, views, grasps: pd.DataFrame, settings):
     for v in range(len(views["camera_poses"])):
         pose, depth = views["camera_poses"][v], views["depth"][v]
         points = views["points"][views["view_offsets"][v]:views["view_offsets"][v + 1]]
-        seen, angle = visible(contact, normal, pose, views["intrinsics"], depth,
-                              settings["visibility_tolerance"])
+        seen, angle, pixel = visible(contact, normal, pose, views["intrinsics"], depth,
+                                     settings["visibility_tolerance"])
         if not seen.any() or len(points) == 0:
             continue
         template, count = extract(points, pose, views["intrinsics"], depth, contact[seen],
@@ -137,6 +137,7 @@ def object_templates(name, views, grasps: pd.DataFrame, settings):
             "grasp_id_1": other.loc[list(zip(chosen["point_id"], chosen["roll_id"],
                                              strict=True))].to_numpy(),
             "angle": angle[seen][accepted], "surface_points": count[accepted],
+            "row": pixel[seen][accepted, 0], "col": pixel[seen][accepted, 1],
         }))
     size = settings["size"]
     if not arrays:

@@ -24,6 +24,26 @@ include: "workflow/rules/templates.smk"
 include: "workflow/rules/dataset.smk"
 
 
+onstart:
+    import sys
+
+    from topgrasp import tracking
+
+    tracking.start_invocation(config, " ".join(sys.argv))
+
+
+onsuccess:
+    from topgrasp import tracking
+
+    tracking.end_invocation("FINISHED")
+
+
+onerror:
+    from topgrasp import tracking
+
+    tracking.end_invocation("FAILED")
+
+
 rule all:
     input:
         "results/catalog.csv",

@@ -123,3 +123,58 @@ def test_object_templates_index_rows_and_rejection(config):
     strict = {**config["templates"], "min_surface_points": 10**6}
     templates, index = object_templates("ball", view, grasps, strict)
     assert len(templates) == 0 and isinstance(index, pd.DataFrame)
+
+
+def reference_template(points, pose, K, depth, contact, axes, settings):
+    """The documented definition, written plainly for one frame (slow, obviously right)."""
+    size, extent, r = settings["size"], settings["extent"], settings["height_range"]
+    cell = extent / size
+    local = (points - contact) @ axes
+    out = np.zeros((3, size, size))
+    count = 0
+    for (x, y, h) in local:
+        i, j = int(np.floor((x + extent / 2) / cell)), int(np.floor((y + extent / 2) / cell))
+        if 0 <= i < size and 0 <= j < size and abs(h) <= r:
+            out[0, j, i] = max(out[0, j, i], (h + r) / (2 * r))
+            count += 1
+    heights = np.linspace(-r, r, settings["column_samples"])
+    for j in range(size):
+        for i in range(size):
+            if out[0, j, i] > 0:
+                continue
+            hidden = 0
+            for h in heights:
+                offset = np.array([(i + 0.5) * cell - extent / 2, (j + 0.5) * cell - extent / 2,
+                                   h])
+                camera = (contact + axes @ offset - pose[:3, 3]) @ pose[:3, :3]
+                col = int(np.floor(K[0, 0] * camera[0] / camera[2] + K[0, 2] + 0.5))
+                row = int(np.floor(K[1, 1] * camera[1] / camera[2] + K[1, 2] + 0.5))
+                inside = 0 <= row < depth.shape[0] and 0 <= col < depth.shape[1]
+                seen = depth[row, col] if inside else 0.0
+                hidden += (not inside) or (seen > 0 and camera[2] > seen
+                                           + settings["occlusion_margin"])
+            out[1, j, i] = hidden / len(heights)
+            out[2, j, i] = 1 - out[1, j, i]
+    return out, count
+
+
+def test_fast_extraction_equals_the_plain_definition(config):
+    """extract() is written for speed; it must give exactly what the definition says."""
+    settings = {**config["templates"], "size": 12}
+    mesh = trimesh.creation.annulus(r_min=0.02, r_max=0.05, height=0.04)
+    view = view_of(mesh, [0.3, 0.2, 0.45], config)
+    rng = np.random.default_rng(5)
+    contacts = view["points"][rng.choice(len(view["points"]), 4, replace=False)]
+    normals = rng.normal(size=(4, 3)) + [0.3, 0.2, 0.45]
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    grasps = grasp_table(contacts, normals, {**config["grasps"], "rolls": 3})
+    contact, axes = template_frames(grasps[grasps["standoff_id"] == 0])
+    fast, counts = extract(view["points"], view["camera_poses"][0], view["intrinsics"],
+                           view["depth"][0], contact, axes, settings)
+    assert fast[:, 0].max() > 0 and 0 < fast[:, 1].mean() < 1  # surface, fog and free all occur
+    for k in range(len(contact)):
+        slow, count = reference_template(view["points"], view["camera_poses"][0],
+                                         view["intrinsics"], view["depth"][0], contact[k],
+                                         axes[k], settings)
+        assert counts[k] == count
+        np.testing.assert_allclose(fast[k], slow, atol=1e-5)

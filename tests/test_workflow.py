@@ -91,6 +91,22 @@ def test_smoke_run_produces_every_stage_output(smoke_runs):
 
 
 @pytest.mark.slow
+def test_smoke_run_is_tracked_in_mlflow(smoke_runs):
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(f"sqlite:///{smoke_runs[0] / 'results' / 'mlflow.db'}")
+    experiment = client.get_experiment_by_name("topgrasp")
+    runs = client.search_runs([experiment.experiment_id])
+    parents = [r for r in runs if "mlflow.parentRunId" not in r.data.tags]
+    assert len(parents) == 1 and parents[0].info.status == "FINISHED"
+    sets = [r for r in runs if r.data.tags.get("rule") == "sets"]
+    assert len(sets) == 1
+    assert sets[0].data.tags["mlflow.parentRunId"] == parents[0].info.run_id
+    assert "bottles/train/data_ratio" in sets[0].data.metrics
+    assert [a.path for a in client.list_artifacts(sets[0].info.run_id)] == ["stats.csv"]
+
+
+@pytest.mark.slow
 def test_smoke_run_writes_training_arrays_and_statistics(smoke_runs):
     dataset = smoke_runs[0] / "results" / "dataset"
     stats = pd.read_csv(dataset / "stats.csv")

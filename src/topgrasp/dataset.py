@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from topgrasp import io
+from topgrasp import io, tracking
 from topgrasp.sources import GROUPS
 
 SPLITS = ("train", "test")
@@ -75,9 +75,9 @@ def statistics(table: pd.DataFrame, group: str, split: str, objects: int) -> dic
         "hypotheses": n, "positives": positives,
         "data_ratio": positives / n if n else float("nan"),
         "sets_with_positive": float((sets["kind0"] != "-").mean()) if len(sets) else float("nan"),
-        "sets_I+": int((sets["kind0"] == "+").sum()),
-        "sets_I-": int((sets["kind0"] != "+").sum()),
-        "sets_I+-": int((sets["kind0"] == "+-").sum()),
+        "sets_Iplus": int((sets["kind0"] == "+").sum()),
+        "sets_Iminus": int((sets["kind0"] != "+").sum()),
+        "sets_Iplusminus": int((sets["kind0"] == "+-").sum()),
         "positives_standoff1": int((table["y1"] > 0).sum()),
     }
 
@@ -154,3 +154,10 @@ def write_sets(args) -> None:
     stats = pd.DataFrame(rows)
     io.write_csv(out / "stats.csv", stats)
     print(stats.to_string(index=False))
+    with tracking.job_run("sets", config=args.config) as run:
+        if run:
+            run.params({"max_angle_deg": settings["max_angle_deg"]})
+            run.metrics({f"{row['group']}/{row['split']}/{key}": value
+                         for row in rows for key, value in row.items()
+                         if key not in ("group", "split") and pd.notna(value)})
+            run.artifact(out / "stats.csv")

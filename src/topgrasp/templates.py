@@ -16,7 +16,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy.spatial import cKDTree
 
 from topgrasp import io
 from topgrasp.catalog import rejected_reason
@@ -72,39 +71,63 @@ def project(points, pose, intrinsics, shape):
         np.int64), inside
 
 
+def _in_frames(vectors: np.ndarray, matrices: np.ndarray) -> np.ndarray:
+    """vectors (M,3) times each of N matrices (N,3,3) as (3, N, M): one matrix product, not N
+    small ones. Row k of the result is coordinate k."""
+    product = vectors @ matrices.transpose(1, 0, 2).reshape(3, -1)  # (M, N*3)
+    return product.reshape(len(vectors), len(matrices), 3).transpose(2, 1, 0)
+
+
 def extract(points, pose, intrinsics, depth, contact, axes, settings):
-    """Templates (N,3,H,W float32) and surface-point counts (N,) for N template frames."""
+    """Templates (N,3,H,W float32) and surface-point counts (N,) for N template frames.
+
+    Written for speed (docs/templates.md has the definition): every point and every column
+    sample of all N frames at once, in float32, with matrix products doing the transforms."""
     size, extent = settings["size"], settings["extent"]
     radius = settings["height_range"]
-    n = len(contact)
-    cells = size * size
-    cell = extent / size
-    # Surface: every observed point near each contact, in template coordinates.
-    tree = cKDTree(points)
-    neighbours = tree.query_ball_point(contact, r=np.sqrt(2 * (extent / 2) ** 2 + radius**2))
-    counts = np.fromiter((len(x) for x in neighbours), dtype=np.int64, count=n)
-    template = np.repeat(np.arange(n), counts)
-    point = np.concatenate([np.asarray(x, dtype=np.int64) for x in neighbours] + [np.zeros(0,
-                                                                                  np.int64)])
-    local = np.einsum("nj,njk->nk", points[point] - contact[template], axes[template])
-    i = np.floor((local[:, 0] + extent / 2) / cell).astype(np.int64)
-    j = np.floor((local[:, 1] + extent / 2) / cell).astype(np.int64)
-    keep = (i >= 0) & (i < size) & (j >= 0) & (j < size) & (np.abs(local[:, 2]) <= radius)
-    flat = template[keep] * cells + j[keep] * size + i[keep]
-    surface = np.zeros(n * cells)
-    np.maximum.at(surface, flat, (local[keep, 2] + radius) / (2 * radius))
-    surface_points = np.bincount(template[keep], minlength=n)
+    n, cells = len(contact), size * size
+    scale = size / extent  # cells per metre
+    axes = axes.astype(np.float32)
+    contact = contact.astype(np.float32)
 
-    # Occlusion and free space: sample a column above each cell centre, ask the depth image.
-    centres = (np.arange(size) + 0.5) * cell - extent / 2
-    heights = np.linspace(-radius, radius, settings["column_samples"])
-    jj, ii, kk = np.meshgrid(centres, centres, heights, indexing="ij")
-    offsets = np.stack([ii, jj, kk], axis=-1).reshape(-1, 3)  # (cells*K, 3) in template frame
-    samples = contact[:, None, :] + offsets[None] @ axes.transpose(0, 2, 1)
-    z, row, col, inside = project(samples, pose, intrinsics, depth.shape)
-    observed = depth[row, col]
-    hidden = ~inside | ((observed > 0) & (z > observed + settings["occlusion_margin"]))
-    hidden = hidden.reshape(n, cells, len(heights)).mean(axis=2).ravel()
+    # Surface: every point of the view in every frame, as cell coordinates and height (3, N, P);
+    # a view holds a few thousand points, so this beats a neighbour search. Coordinates are
+    # shifted by one template so that truncation acts as floor; valid cells are [size, 2 size).
+    to_cells = axes * np.array([scale, scale, 1.0], np.float32)
+    shift = np.einsum("nj,njk->kn", contact, to_cells) - np.array([[1.5 * size], [1.5 * size],
+                                                                    [0]])
+    u, v, h = _in_frames(points.astype(np.float32), to_cells) - shift[:, :, None].astype(
+        np.float32)
+    i = u.astype(np.int32) - size
+    j = v.astype(np.int32) - size
+    keep = (i.view(np.uint32) < size) & (j.view(np.uint32) < size) & (np.abs(h) <= radius)
+    surface_points = keep.sum(axis=1)
+    flat = (np.arange(n, dtype=np.int32)[:, None] * cells + j * size + i)[keep]
+    surface = np.zeros(n * cells, np.float32)
+    np.maximum.at(surface, flat, (h[keep] + radius) * (0.5 / radius))
+
+    # Occlusion and free space: sample a column above each cell centre and ask the depth
+    # image. The camera matrix is folded into the transform, (u z, v z, z) = K R^T (x - t),
+    # and so is a shift by one image size: pixels index a depth image padded on every side
+    # with -1 ("outside the image": hidden), which saves all bounds checks (the shift also
+    # makes truncation act as floor, as every coordinate is positive).
+    centres = ((np.arange(size) + 0.5) / scale - extent / 2).astype(np.float32)
+    heights = np.linspace(-radius, radius, settings["column_samples"], dtype=np.float32)
+    kk, jj, ii = np.meshgrid(heights, centres, centres, indexing="ij")
+    offsets = np.stack([ii, jj, kk], axis=-1).reshape(-1, 3)  # (K*cells, 3), template frame
+    height, width = depth.shape
+    shifted = intrinsics + np.array([[0, 0, width + 0.5], [0, 0, height + 0.5], [0, 0, 0]])
+    project = (pose[:3, :3] @ shifted.T).astype(np.float32)  # row vectors: x R K'^T
+    origin = (contact - pose[:3, 3].astype(np.float32)) @ project
+    uz, vz, z = _in_frames(offsets, axes.transpose(0, 2, 1) @ project) + origin.T[:, :, None]
+    inverse = 1.0 / np.maximum(z, np.float32(1e-6))
+    padded = np.full((3 * height, 3 * width), -1.0, np.float32)
+    padded[height:2 * height, width:2 * width] = depth
+    pixel = (vz * inverse).astype(np.int32) * (3 * width) + (uz * inverse).astype(np.int32)
+    observed = np.take(padded, pixel, mode="clip")
+    hidden = (observed < 0) | ((observed > 0) & (z > observed + settings["occlusion_margin"]))
+    hidden = hidden.reshape(n, len(heights), cells).sum(axis=1, dtype=np.float32).ravel()
+    hidden /= len(heights)
     empty = surface == 0
     occlusion = np.where(empty, hidden, 0.0)
     free = np.where(empty, 1.0 - hidden, 0.0)
@@ -116,6 +139,12 @@ def object_templates(name, views, grasps: pd.DataFrame, settings):
     """All accepted templates of one object: array (N,3,H,W float16) and index rows."""
     base = grasps[grasps["standoff_id"] == 0].reset_index(drop=True)
     other = grasps[grasps["standoff_id"] == 1].set_index(["point_id", "roll_id"])["grasp_id"]
+    columns = {
+        "point_id": base["point_id"].to_numpy(), "roll_id": base["roll_id"].to_numpy(),
+        "grasp_id_0": base["grasp_id"].to_numpy(),
+        "grasp_id_1": other.reindex(pd.MultiIndex.from_frame(base[["point_id", "roll_id"]]))
+        .to_numpy(),
+    }
     contact, axes = template_frames(base)
     normal = axes[:, :, 2]
     arrays, rows = [], []
@@ -129,20 +158,18 @@ def object_templates(name, views, grasps: pd.DataFrame, settings):
         template, count = extract(points, pose, views["intrinsics"], depth, contact[seen],
                                   axes[seen], settings)
         accepted = count >= settings["min_surface_points"]
-        chosen = base[seen][accepted]
+        chosen = np.flatnonzero(seen)[accepted]
         arrays.append(template[accepted].astype(np.float16))
-        rows.append(pd.DataFrame({
-            "object": name, "view": v, "point_id": chosen["point_id"].to_numpy(),
-            "roll_id": chosen["roll_id"].to_numpy(), "grasp_id_0": chosen["grasp_id"].to_numpy(),
-            "grasp_id_1": other.loc[list(zip(chosen["point_id"], chosen["roll_id"],
-                                             strict=True))].to_numpy(),
-            "angle": angle[seen][accepted], "surface_points": count[accepted],
-            "row": pixel[seen][accepted, 0], "col": pixel[seen][accepted, 1],
-        }))
+        rows.append({"view": np.full(len(chosen), v),
+                     **{key: value[chosen] for key, value in columns.items()},
+                     "angle": angle[chosen], "surface_points": count[accepted],
+                     "row": pixel[chosen, 0], "col": pixel[chosen, 1]})
     size = settings["size"]
     if not arrays:
         return np.zeros((0, 3, size, size), np.float16), pd.DataFrame(columns=INDEX_COLUMNS)
-    return np.concatenate(arrays), pd.concat(rows, ignore_index=True)
+    index = pd.DataFrame({key: np.concatenate([r[key] for r in rows]) for key in rows[0]})
+    index.insert(0, "object", name)
+    return np.concatenate(arrays), index[INDEX_COLUMNS]
 
 
 def run(args) -> None:

@@ -224,6 +224,17 @@ properties:
     properties:
       max_angle_deg: {type: number, exclusiveMinimum: 0, maximum: 90, default: 70.0,
                       description: Templates whose normal is further than this from the view direction are left out of the set.}
+  mlflow:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: MLflow tracking (one parent run per snakemake invocation, a child run per tracked job).
+    properties:
+      tracking_uri: {type: ["string", "null"], default: null,
+                     description: "null: SQLite at results/mlflow.db; on a cluster, a tracking server's http:// URI."}
+      experiment: {type: string, minLength: 1, default: topgrasp, description: Experiment name.}
+      artifact_root: {type: string, default: results/mlruns,
+                      description: Where a new experiment stores its artifacts.}
 $defs:
   range:
     type: array

@@ -1,0 +1,133 @@
+"""MLflow tracking: one parent run per `snakemake` invocation, one child run per tracked job.
+
+The Snakefile's `onstart` creates the store, the experiment and the parent run once, in the
+single Snakemake process, and exports them to the jobs through environment variables:
+MLFLOW_TRACKING_URI, MLFLOW_EXPERIMENT_ID and TOPGRASP_PARENT_RUN. A job then opens its child
+run with `job_run(...)`. Without those variables (a stage run by hand, a unit test) nothing
+is logged. SQLite allows one writer at a time; "database is locked" is retried, never shown."""
+
+import functools
+import hashlib
+import json
+import os
+import random
+import subprocess
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+PARENT_ENV = "TOPGRASP_PARENT_RUN"
+
+
+def retry_locked(call, *args, attempts: int = 60, **kwargs):
+    """call(*args, **kwargs), retried with jittered back-off while SQLite reports a lock."""
+    for attempt in range(attempts):
+        try:
+            return call(*args, **kwargs)
+        except Exception as error:  # sqlalchemy's OperationalError arrives wrapped by mlflow
+            if "database is locked" not in str(error) or attempt == attempts - 1:
+                raise
+            time.sleep(min(2.0, 0.05 * 2**attempt) * (0.5 + random.random()))
+    raise AssertionError("unreachable")
+
+
+def default_uri(results_dir: str = "results") -> str:
+    return f"sqlite:///{Path(results_dir, 'mlflow.db').resolve()}"
+
+
+def config_hash(config: dict) -> str:
+    return hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()[:12]
+
+
+@functools.cache
+def git_commit() -> str:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                             cwd=Path(__file__).parent, timeout=10)
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def start_invocation(config: dict, command: str) -> str:
+    """Create store, experiment and parent run; export them for the jobs. Returns the run id."""
+    from mlflow.tracking import MlflowClient
+
+    settings = config["mlflow"]
+    uri = settings["tracking_uri"] or default_uri()
+    if uri.startswith("sqlite:///"):
+        Path(uri.removeprefix("sqlite:///")).parent.mkdir(parents=True, exist_ok=True)
+    client = MlflowClient(uri)
+    experiment = retry_locked(client.get_experiment_by_name, settings["experiment"])
+    if experiment is None:
+        artifacts = Path(settings["artifact_root"]).resolve().as_uri()
+        experiment_id = retry_locked(client.create_experiment, settings["experiment"],
+                                     artifact_location=artifacts)
+    else:
+        experiment_id = experiment.experiment_id
+    run = retry_locked(client.create_run, experiment_id, run_name="snakemake", tags={
+        "git_commit": git_commit(), "config_hash": config_hash(config),
+        "command": command[:5000]})
+    retry_locked(client.log_param, run.info.run_id, "config", json.dumps(config, sort_keys=True))
+    os.environ.update({"MLFLOW_TRACKING_URI": uri, "MLFLOW_EXPERIMENT_ID": experiment_id,
+                       PARENT_ENV: run.info.run_id})
+    return run.info.run_id
+
+
+def end_invocation(status: str) -> None:
+    """Mark the parent run FINISHED or FAILED (called by onsuccess / onerror)."""
+    if PARENT_ENV not in os.environ:
+        return
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])
+    retry_locked(client.set_terminated, os.environ[PARENT_ENV], status)
+
+
+class JobRun:
+    """A child run's logging calls, each retried on a locked database."""
+
+    def __init__(self, client, run_id: str):
+        self.client, self.run_id = client, run_id
+
+    def params(self, params: dict) -> None:
+        from mlflow.entities import Param
+
+        batch = [Param(k, str(v)[:6000]) for k, v in params.items()]
+        retry_locked(self.client.log_batch, self.run_id, params=batch)
+
+    def metrics(self, metrics: dict, step: int = 0) -> None:
+        from mlflow.entities import Metric
+
+        now = int(time.time() * 1000)
+        batch = [Metric(k, float(v), now, step) for k, v in metrics.items()]
+        retry_locked(self.client.log_batch, self.run_id, metrics=batch)
+
+    def artifact(self, path) -> None:
+        retry_locked(self.client.log_artifact, self.run_id, str(path))
+
+
+@contextmanager
+def job_run(rule: str, wildcards: dict | None = None, config: dict | None = None):
+    """A child run of this invocation's parent for one job, or None outside a tracked run.
+
+    Tags: rule, wildcards, git commit, hash of the stage's config."""
+    if PARENT_ENV not in os.environ:
+        yield None
+        return
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])
+    wildcards = wildcards or {}
+    name = "/".join([rule, *map(str, wildcards.values())])
+    run = retry_locked(client.create_run, os.environ["MLFLOW_EXPERIMENT_ID"], run_name=name,
+                       tags={"mlflow.parentRunId": os.environ[PARENT_ENV], "rule": rule,
+                             "wildcards": json.dumps(wildcards, sort_keys=True),
+                             "git_commit": git_commit(),
+                             "config_hash": config_hash(config or {})})
+    try:
+        yield JobRun(client, run.info.run_id)
+    except BaseException:
+        retry_locked(client.set_terminated, run.info.run_id, "FAILED")
+        raise
+    retry_locked(client.set_terminated, run.info.run_id, "FINISHED")

@@ -1,0 +1,73 @@
+"""MLflow tracking against a real SQLite store: the parent/child structure, and two jobs
+logging at once losing nothing."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from topgrasp import tracking
+
+JOB = """
+import sys
+from topgrasp import tracking
+with tracking.job_run("train", {"seed": sys.argv[1]}, {"lr": 0.1}) as run:
+    for step in range(40):
+        run.metrics({"loss": 1.0 / (step + 1), "top1": step / 40}, step=step)
+    run.params({"seed": sys.argv[1]})
+"""
+
+
+@pytest.fixture
+def invocation(tmp_path, monkeypatch, config):
+    monkeypatch.chdir(tmp_path)
+    for key in ("MLFLOW_TRACKING_URI", "MLFLOW_EXPERIMENT_ID", tracking.PARENT_ENV):
+        monkeypatch.delenv(key, raising=False)
+    parent = tracking.start_invocation(config, "snakemake -j2 all")
+    yield parent
+    for key in ("MLFLOW_TRACKING_URI", "MLFLOW_EXPERIMENT_ID", tracking.PARENT_ENV):
+        os.environ.pop(key, None)
+
+
+def test_two_jobs_logging_at_once_lose_nothing(invocation, tmp_path):
+    from mlflow.tracking import MlflowClient
+
+    jobs = [subprocess.Popen([sys.executable, "-c", JOB, str(seed)], stderr=subprocess.PIPE,
+                             text=True) for seed in (1, 2)]
+    errors = [job.communicate(timeout=300)[1] for job in jobs]
+    assert [job.returncode for job in jobs] == [0, 0], errors
+    assert not any("database is locked" in e for e in errors)
+    tracking.end_invocation("FINISHED")
+
+    client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])
+    runs = client.search_runs([os.environ["MLFLOW_EXPERIMENT_ID"]])
+    children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == invocation]
+    assert len(runs) == 3 and len(children) == 2
+    assert client.get_run(invocation).info.status == "FINISHED"
+    for run in children:
+        assert run.info.status == "FINISHED" and run.data.tags["rule"] == "train"
+        assert run.data.tags["git_commit"] and run.data.tags["config_hash"]
+        history = client.get_metric_history(run.info.run_id, "loss")
+        assert sorted(m.step for m in history) == list(range(40))
+    assert (tmp_path / "results" / "mlflow.db").exists()
+
+
+def test_outside_a_tracked_invocation_nothing_is_logged(monkeypatch):
+    monkeypatch.delenv(tracking.PARENT_ENV, raising=False)
+    with tracking.job_run("sets") as run:
+        assert run is None
+
+
+def test_locked_database_is_retried():
+    calls = []
+
+    def flaky():
+        calls.append(1)
+        if len(calls) < 3:
+            raise RuntimeError("(sqlite3.OperationalError) database is locked")
+        return "ok"
+
+    assert tracking.retry_locked(flaky) == "ok" and len(calls) == 3
+    with pytest.raises(RuntimeError, match="other"):
+        tracking.retry_locked(lambda: (_ for _ in ()).throw(RuntimeError("other")))

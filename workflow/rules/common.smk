@@ -1,5 +1,6 @@
 # Helpers for all stages: the object table and each stage's slice of the config.
 import json
+import os
 
 from snakemake.exceptions import WorkflowError
 

@@ -43,7 +43,7 @@ rule sets:
         stats="results/dataset/stats.csv",
     params:
         config=stage_config("sets"),
-        out_dir="results/dataset",
+        out_dir=lambda w, output: os.path.dirname(output.stats),
     conda:
         "../envs/topgrasp.yaml"
     log:

@@ -13,6 +13,10 @@ validate(config, "workflow/schemas/config.schema.yaml")
 
 wildcard_constraints:
     object="[A-Za-z0-9_-]+",
+    method="forest|cnn|ranking",
+    group="bottles|small|medium|large",
+    standoff="[01]",
+    seed="[0-9]+",
 
 
 include: "workflow/rules/common.smk"
@@ -22,6 +26,8 @@ include: "workflow/rules/grasps.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/templates.smk"
 include: "workflow/rules/dataset.smk"
+include: "workflow/rules/train.smk"
+include: "workflow/rules/report.smk"
 
 
 onstart:
@@ -49,4 +55,6 @@ rule all:
         "results/catalog.csv",
         DATA_OUTPUTS,
         "results/dataset/stats.csv",
+        "results/table5.md",
+        "results/fig6.png",
     default_target: True

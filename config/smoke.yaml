@@ -1,9 +1,10 @@
-# Tiny: the whole DAG in about a minute; used by the tests.
+# Tiny: the whole DAG in well under a minute; used by the tests. Two objects per group, so
+# every group has a train and a test object.
 seed: 0
 sources:
-  random_urdfs: 1
-  named: [duck, mug]
-  bottles: 1
+  random_urdfs: 3
+  named: [duck, mug, teddy]
+  bottles: 2
 views:
   count: 3
 grasps:
@@ -11,3 +12,8 @@ grasps:
   rolls: 2
 simulation:
   trials: 2
+training:
+  cv_folds: 2
+  classifier: {steps: 30}
+  ranking: {steps: 30}
+  forest: {trees: 10}

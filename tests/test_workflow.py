@@ -51,7 +51,7 @@ def test_bad_config_fails_before_any_job_naming_the_key(tmp_path, overrides, nam
 
 def test_dry_run_shows_the_whole_dag(tmp_path):
     out = snakemake(tmp_path, "-n").stdout
-    objects = 1 + 2 + 1  # smoke.yaml: random_urdfs 1, named [duck, mug], bottles 1
+    objects = 3 + 3 + 2  # smoke.yaml: random_urdfs 3, named [duck, mug, teddy], bottles 2
     for rule in ("preprocess", "render", "grasps", "simulate"):
         assert any(line.split() == [rule, str(objects)] for line in out.splitlines()), rule
 
@@ -101,6 +101,10 @@ def test_smoke_run_is_tracked_in_mlflow(smoke_runs):
     assert len(parents) == 1 and parents[0].info.status == "FINISHED"
     sets = [r for r in runs if r.data.tags.get("rule") == "sets"]
     assert len(sets) == 1
+    train = [r for r in runs if r.data.tags.get("rule") == "train"]
+    assert len(train) == 3 * 4 * 2  # methods x groups x stand-offs, one seed
+    assert all(r.data.tags["mlflow.parentRunId"] == parents[0].info.run_id for r in train)
+    assert len([r for r in runs if r.data.tags.get("rule") == "report"]) == 1
     assert sets[0].data.tags["mlflow.parentRunId"] == parents[0].info.run_id
     assert "bottles/train/data_ratio" in sets[0].data.metrics
     assert [a.path for a in client.list_artifacts(sets[0].info.run_id)] == ["stats.csv"]
@@ -120,6 +124,17 @@ def test_smoke_run_writes_training_arrays_and_statistics(smoke_runs):
         if len(index):
             assert array.shape[1:] == (3, 32, 32) and array.flags["C_CONTIGUOUS"]
             assert set(index["y0"]) <= {-1, 1} and index["set"].notna().all()
+
+
+@pytest.mark.slow
+def test_smoke_run_writes_table5_and_fig6(smoke_runs):
+    results = smoke_runs[0] / "results"
+    for name in ("table5.csv", "table5.md", "table5.png", "table5_standoff1.md", "fig6.png"):
+        assert (results / name).stat().st_size > 0, name
+    table = pd.read_csv(results / "table5.csv", index_col=0)
+    assert list(table.index) == ["data ratio", "Forest", "CNN", "OURS"]
+    assert list(table.columns) == ["Bottles", "Small", "Medium", "Large"]
+    assert table.loc["data ratio"].ne("n/a").all()  # every group has test objects
 
 
 def jobs_to_run(workdir, **overrides):
@@ -143,6 +158,6 @@ def test_label_threshold_reruns_binarize_onward_never_the_simulation(smoke_runs)
 def test_same_config_and_seed_give_byte_identical_data(smoke_runs):
     first, second = smoke_runs
     files = sorted(p.relative_to(first) for pattern in DATA_FILES for p in first.glob(pattern))
-    assert len(files) == 1 + 2 * 4
+    assert len(files) == 1 + 2 * 8
     for relative in files:
         assert (first / relative).read_bytes() == (second / relative).read_bytes(), relative

@@ -17,6 +17,8 @@ STAGES = {
     "simulate": "simulate",
     "templates": "templates",
     "dataset": "dataset",
+    "train": "train",
+    "report": "report",
 }
 
 

@@ -79,6 +79,7 @@ def statistics(table: pd.DataFrame, group: str, split: str, objects: int) -> dic
         "sets_Iminus": int((sets["kind0"] != "+").sum()),
         "sets_Iplusminus": int((sets["kind0"] == "+-").sum()),
         "positives_standoff1": int((table["y1"] > 0).sum()),
+        "data_ratio_standoff1": float((table["y1"] > 0).mean()) if n else float("nan"),
     }
 
 

@@ -131,3 +131,28 @@ def job_run(rule: str, wildcards: dict | None = None, config: dict | None = None
         retry_locked(client.set_terminated, run.info.run_id, "FAILED")
         raise
     retry_locked(client.set_terminated, run.info.run_id, "FINISHED")
+
+
+def log_model(run: JobRun, model) -> None:
+    """The trained model in the child run: mlflow.pytorch for the CNNs, mlflow.sklearn for
+    the forest (its probe cells as a separate artifact). Requirements are given, not
+    inferred, so logging stays fast and offline."""
+    import mlflow
+
+    with mlflow.start_run(run_id=run.run_id, nested=True):
+        if hasattr(model, "state_dict"):
+            import mlflow.pytorch
+            import torch
+
+            retry_locked(mlflow.pytorch.log_model, model, name="model",
+                         pip_requirements=[f"torch=={torch.__version__.split('+')[0]}"])
+        else:
+            import mlflow.sklearn
+            import sklearn
+
+            # Our own forest: its trees' node storage is the one type skops asks us to vouch for.
+            retry_locked(mlflow.sklearn.log_model, model.forest, name="model",
+                         serialization_format="skops",
+                         skops_trusted_types=["sklearn.tree._tree.Tree"],
+                         pip_requirements=[f"scikit-learn=={sklearn.__version__}"])
+            retry_locked(mlflow.log_dict, {"cells": model.cells.tolist()}, "probe_cells.json")

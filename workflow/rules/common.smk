@@ -5,6 +5,7 @@ import os
 from snakemake.exceptions import WorkflowError
 
 from topgrasp.dataset import SPLITS
+from topgrasp.train import METHODS
 from topgrasp.sources import GROUPS, ConfigError, list_objects
 
 try:
@@ -36,3 +37,19 @@ DATA_OUTPUTS = expand(
 )
 DATASET_ARRAYS = expand("results/dataset/{group}_{split}.npy", group=GROUPS, split=SPLITS)
 DATASET_INDEXES = expand("results/dataset/{group}_{split}.parquet", group=GROUPS, split=SPLITS)
+
+
+def method_config(method):
+    """A training method's slice of the config: changing one method's settings reruns only
+    that method's jobs (and the tables)."""
+    training = config["training"]
+    own = {"forest": ["forest"], "cnn": ["cnn", "classifier"], "ranking": ["cnn", "ranking"]}
+    keys = ["device", "threads", "cv_folds", *own[method]]
+    return json.dumps({"seed": config["seed"], "training": {k: training[k] for k in keys}},
+                      sort_keys=True)
+
+
+TRAINING_METRICS = expand(
+    "results/metrics/{method}/{group}_standoff{standoff}_seed{seed}.json",
+    method=METHODS, group=GROUPS, standoff=[0, 1], seed=config["training"]["seeds"],
+)

@@ -235,6 +235,73 @@ properties:
       experiment: {type: string, minLength: 1, default: topgrasp, description: Experiment name.}
       artifact_root: {type: string, default: results/mlruns,
                       description: Where a new experiment stores its artifacts.}
+  training:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: The three methods of Table 5 (docs/learning.md).
+    properties:
+      seeds:
+        type: array
+        items: {type: integer, minimum: 0}
+        minItems: 1
+        default: [0]
+        description: Every (method, group, stand-off) is trained once per seed; tables show mean and spread.
+      device: {type: string, enum: [auto, cpu, cuda], default: auto,
+               description: "auto: CUDA when a GPU is present, else CPU."}
+      threads: {type: integer, minimum: 1, default: 1, description: Threads per training job.}
+      cv_folds: {type: integer, minimum: 2, default: 3,
+                 description: Folds (by object, training objects only) for choosing the threshold tau.}
+      cnn:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "The paper's CNN: one convolution, one pooling, three fully connected layers."
+        properties:
+          conv_channels: {type: integer, minimum: 1, default: 16}
+          kernel: {type: integer, minimum: 1, default: 5}
+          pool: {type: integer, minimum: 1, default: 2}
+          hidden:
+            type: array
+            items: {type: integer, minimum: 1}
+            minItems: 2
+            maxItems: 2
+            default: [128, 64]
+      classifier:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: The CNN baseline (binary cross-entropy, uniform mini-batches).
+        properties:
+          steps: {type: integer, minimum: 1, default: 1500}
+          batch_size: {type: integer, minimum: 1, default: 64}
+          lr: {type: number, exclusiveMinimum: 0, default: 0.001}
+          weight_decay: {type: number, minimum: 0, default: 0.0001}
+      ranking:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: The ranking CNN (Eq. 7 and the sampler of Sec. V-B).
+        properties:
+          steps: {type: integer, minimum: 1, default: 1500}
+          batch_size: {type: integer, minimum: 1, default: 64, description: "n, hypotheses per mini-batch."}
+          lr: {type: number, exclusiveMinimum: 0, default: 0.001}
+          weight_decay: {type: number, minimum: 0, default: 0.0001}
+          offset: {type: number, default: 5.0, description: "o of Eq. 8: base weight of staleness, exp(-o)."}
+          rate: {type: number, exclusiveMinimum: 0, default: 50.0,
+                 description: "b of Eq. 8: staleness grows as exp((c - u) / b)."}
+          sampler: {type: string, enum: [paper, dense, naive], default: paper,
+                    description: "paper: Eq. 7 + Sec. V-B; dense: Eq. 6 on full passes; naive: Sec. V's set sampler."}
+      forest:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: The random decision forest baseline on random probes of each channel.
+        properties:
+          trees: {type: integer, minimum: 1, default: 100}
+          probes: {type: integer, minimum: 1, default: 100, description: Random cells per channel.}
+          max_depth: {type: ["integer", "null"], minimum: 1, default: null}
+          min_samples_leaf: {type: integer, minimum: 1, default: 2}
 $defs:
   range:
     type: array

@@ -1,0 +1,56 @@
+"""Top-1 evaluation (paper Sec. VI-C, caption of Fig. 5) and the cross-validated threshold τ.
+
+In every set the highest-scoring hypothesis is taken; it is predicted positive when its score
+exceeds τ. A set counts as correct when its top hypothesis is predicted positive and is
+labelled positive, or is predicted negative and the set has no positive at all.
+Top-1 accuracy = correct sets / sets."""
+
+import numpy as np
+import pandas as pd
+
+
+def set_summary(scores, set_id, y) -> pd.DataFrame:
+    """Per set: the top score, the label of the top hypothesis (first one on ties) and whether
+    the set has any positive."""
+    table = pd.DataFrame({"set": np.asarray(set_id), "score": np.asarray(scores, dtype=float),
+                          "y": np.asarray(y)})
+    table["order"] = np.arange(len(table))
+    top = table.sort_values(["set", "score", "order"], ascending=[True, False, True],
+                            kind="stable").drop_duplicates("set")
+    has_positive = (table["y"] > 0).groupby(table["set"]).any()
+    return pd.DataFrame({"score": top["score"].to_numpy(), "top_positive": top["y"].to_numpy() > 0,
+                         "has_positive": has_positive.loc[top["set"]].to_numpy()},
+                        index=top["set"].to_numpy())
+
+
+def top1_accuracy(scores, set_id, y, threshold: float) -> float:
+    summary = set_summary(scores, set_id, y)
+    if len(summary) == 0:
+        return float("nan")
+    predicted = summary["score"] > threshold
+    correct = np.where(predicted, summary["top_positive"], ~summary["has_positive"])
+    return float(np.mean(correct))
+
+
+def choose_threshold(scores, set_id, y) -> float:
+    """The τ that maximizes top-1 accuracy on these (held-out) scores: every distinct top
+    score is a candidate cut, τ the midpoint between neighbours (ties go to the lowest τ)."""
+    summary = set_summary(scores, set_id, y).sort_values("score")
+    if len(summary) == 0:
+        return 0.0
+    top = summary["score"].to_numpy()
+    # With τ just below top[k], sets k.. are predicted positive and sets ..k-1 negative.
+    positive_right = np.cumsum(summary["top_positive"].to_numpy()[::-1])[::-1]
+    negative_left = np.concatenate([[0], np.cumsum(~summary["has_positive"].to_numpy())])
+    correct = np.append(positive_right, 0) + negative_left  # k = 0 .. len (all negative)
+    k = int(np.argmax(correct))
+    cuts = np.concatenate([[top[0] - 1.0], (top[1:] + top[:-1]) / 2, [top[-1] + 1.0]])
+    return float(cuts[k])
+
+
+def object_folds(objects, folds: int, seed: int) -> np.ndarray:
+    """A fold number for each hypothesis by its object: folds by object, never by view."""
+    names = np.unique(np.asarray(objects))
+    order = np.random.default_rng(seed).permutation(len(names))
+    fold_of = dict(zip(names[order], np.arange(len(names)) % folds, strict=True))
+    return np.array([fold_of[o] for o in objects])

@@ -1,0 +1,65 @@
+"""The paper's CNN (Kappler et al. 2015, used as baseline and ranking model in Sec. VI-B).
+
+One network, two objectives: the classification baseline reads the score through a sigmoid
+and trains with binary cross-entropy (`BCEWithLogitsLoss`, numerically the same as a sigmoid
+layer followed by BCE); the ranking model uses the raw score F(x; w) with the loss of Eq. 7
+(`topgrasp.ranking`). The architecture is identical, so the objective is the only difference."""
+
+import torch
+from torch import nn
+
+
+class GraspCNN(nn.Module):
+    """conv → ReLU → max-pool → fc → ReLU → fc → ReLU → fc, giving one raw score per template.
+
+    Sizes with the defaults (size=32, channels=3, conv_channels=16, kernel=5, pool=2,
+    hidden=(128, 64)):
+
+    | layer       | output         | parameters            |
+    |-------------|----------------|-----------------------|
+    | input       | 3 × 32 × 32    |                       |
+    | conv 5×5    | 16 × 28 × 28   | 3·16·25 + 16 = 1,216  |
+    | ReLU        | 16 × 28 × 28   |                       |
+    | max-pool 2  | 16 × 14 × 14   |                       |
+    | fc          | 128            | 3136·128 + 128        |
+    | ReLU, fc    | 64             | 128·64 + 64           |
+    | ReLU, fc    | 1              | 64 + 1                |
+
+    The convolution has no padding ("valid"), so the pooled side is (size − kernel + 1) // pool;
+    about 411k parameters in all. `forward` returns F of shape (B,); `probability` is the
+    classification baseline's output, sigmoid(F)."""
+
+    def __init__(self, size: int = 32, channels: int = 3, conv_channels: int = 16,
+                 kernel: int = 5, pool: int = 2, hidden: tuple[int, int] = (128, 64)):
+        super().__init__()
+        side = (size - kernel + 1) // pool
+        if side < 1:
+            raise ValueError(f"templates of side {size} are too small for kernel {kernel} "
+                             f"and pooling {pool}")
+        self.features = nn.Sequential(
+            nn.Conv2d(channels, conv_channels, kernel),
+            nn.ReLU(),
+            nn.MaxPool2d(pool),
+            nn.Flatten(),
+        )
+        self.head = nn.Sequential(
+            nn.Linear(conv_channels * side * side, hidden[0]),
+            nn.ReLU(),
+            nn.Linear(hidden[0], hidden[1]),
+            nn.ReLU(),
+            nn.Linear(hidden[1], 1),
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.head(self.features(x)).squeeze(-1)
+
+    def probability(self, x: torch.Tensor) -> torch.Tensor:
+        """The classification baseline's output: the paper's final sigmoid on F."""
+        return torch.sigmoid(self.forward(x))
+
+
+def pick_device(name: str = "auto") -> torch.device:
+    """"auto": CUDA when a GPU is present, else the CPU; any other name as torch spells it."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)

@@ -58,17 +58,7 @@ def test_dry_run_shows_the_whole_dag(tmp_path):
 
 PER_OBJECT_RULES = ("preprocess", "render", "grasps", "simulate", "templates")
 DATA_FILES = ["results/catalog.csv", "results/grasps/*.parquet", "results/labels/*.parquet"]
-
-
-@pytest.fixture(scope="module")
-def smoke_runs(tmp_path_factory):
-    """The smoke pipeline, run twice from scratch in two directories."""
-    runs = []
-    for name in ("first", "second"):
-        workdir = tmp_path_factory.mktemp(name)
-        snakemake(workdir, "-j2", "all")
-        runs.append(workdir)
-    return runs
+REPRODUCED = [*DATA_FILES, "results/table5.csv", "results/table5_standoff1.csv"]
 
 
 @pytest.mark.slow
@@ -151,13 +141,13 @@ def jobs_to_run(workdir, **overrides):
 def test_label_threshold_reruns_binarize_onward_never_the_simulation(smoke_runs):
     assert jobs_to_run(smoke_runs[0]) == set()
     rerun = jobs_to_run(smoke_runs[0], labels={"threshold": 0.5})
-    assert rerun == {"binarize", "split", "sets", "all"}
+    assert rerun == {"binarize", "split", "sets", "train", "report", "all"}
 
 
 @pytest.mark.slow
-def test_same_config_and_seed_give_byte_identical_data(smoke_runs):
+def test_same_config_and_seed_give_byte_identical_data_and_table5(smoke_runs):
     first, second = smoke_runs
-    files = sorted(p.relative_to(first) for pattern in DATA_FILES for p in first.glob(pattern))
-    assert len(files) == 1 + 2 * 8
+    files = sorted(p.relative_to(first) for pattern in REPRODUCED for p in first.glob(pattern))
+    assert len(files) == 1 + 2 * 8 + 2
     for relative in files:
         assert (first / relative).read_bytes() == (second / relative).read_bytes(), relative

@@ -133,10 +133,11 @@ def job_run(rule: str, wildcards: dict | None = None, config: dict | None = None
     retry_locked(client.set_terminated, run.info.run_id, "FINISHED")
 
 
-def log_model(run: JobRun, model) -> None:
+def log_model(run: JobRun, model, example) -> None:
     """The trained model in the child run: mlflow.pytorch for the CNNs, mlflow.sklearn for
     the forest (its probe cells as a separate artifact). Requirements are given, not
-    inferred, so logging stays fast and offline."""
+    inferred, so logging stays fast and offline. `example`: one input (1,3,H,W float32); the
+    CNN is stored as an exported graph (MLflow's pt2 format, no pickle), traced on it."""
     import mlflow
 
     with mlflow.start_run(run_id=run.run_id, nested=True):
@@ -144,7 +145,8 @@ def log_model(run: JobRun, model) -> None:
             import mlflow.pytorch
             import torch
 
-            retry_locked(mlflow.pytorch.log_model, model, name="model",
+            retry_locked(mlflow.pytorch.log_model, model.cpu().eval(), name="model",
+                         input_example=example,
                          pip_requirements=[f"torch=={torch.__version__.split('+')[0]}"])
         else:
             import mlflow.sklearn

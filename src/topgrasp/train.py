@@ -54,8 +54,11 @@ def fit(method: str, data: Split, config: dict, seed: int, device, log=None):
                              settings["max_depth"], settings["min_samples_leaf"], seed)
         forest.fit(np.asarray(data.x), data.y)
         return forest, forest.score, {}
+    import torch
+
     from topgrasp import models, ranking
 
+    torch.manual_seed(seed)  # the initial weights are part of what the seed fixes
     net = models.GraspCNN(size=data.x.shape[-1], **training["cnn"])
     if method == "cnn":
         settings = training["classifier"]
@@ -99,7 +102,8 @@ def evaluate(method, group, standoff, seed, data_dir: Path, config, device, run=
               "train_hypotheses": len(train), "test_hypotheses": len(test),
               "train_sets": int(len(np.unique(train.set_id))),
               "test_sets": int(len(np.unique(test.set_id))),
-              "test_data_ratio": float(np.mean(test.y > 0)) if len(test) else float("nan")}
+              "test_data_ratio": float(np.mean(test.y > 0)) if len(test) else float("nan"),
+              "template_shape": list(train.x.shape[2:])}
     if len(train) == 0 or len(test) == 0 or not (train.y > 0).any():
         return {**result, "tau": float("nan"), "top1": float("nan"), "cv_top1": float("nan"),
                 "train_top1": float("nan"), "model": None, "history": {}}
@@ -171,5 +175,6 @@ def run(args) -> None:
                          and np.isfinite(v)})
             run.artifact(args.metrics)
             if model is not None:
-                tracking.log_model(run, model)
+                example = np.zeros((1, 3, *result["template_shape"]), np.float32)
+                tracking.log_model(run, model, example)
     print(json.dumps(result, indent=2))

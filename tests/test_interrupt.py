@@ -35,11 +35,13 @@ def interrupted_then_finished(workdir, sig):
     job.wait(timeout=120)
     assert job.returncode != 0, "the run finished before it could be interrupted"
     # Nothing half-written may pass as an output. After SIGKILL Snakemake could not clean up:
-    # it refuses to go on until unlocked and told to redo the incomplete jobs, as it says.
+    # it refuses to go on, naming the way out (--unlock for its lock, or --rerun-incomplete
+    # for the jobs it was running, whichever it finds first); then both are given.
     again = command(workdir)
     if sig == signal.SIGKILL:
         refused = subprocess.run(again, capture_output=True, text=True, timeout=300)
-        assert refused.returncode != 0 and "--unlock" in refused.stderr + refused.stdout
+        said = refused.stderr + refused.stdout
+        assert refused.returncode != 0 and ("--unlock" in said or "--rerun-incomplete" in said)
         subprocess.run([*again, "--unlock"], check=True, capture_output=True, timeout=300)
         again = [*again, "--rerun-incomplete"]
     finished = subprocess.run(again, capture_output=True, text=True, timeout=900)

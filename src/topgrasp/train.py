@@ -35,9 +35,10 @@ class Split:
         return len(self.y)
 
     def subset(self, rows: np.ndarray) -> "Split":
+        """The hypotheses `rows` (in order), their templates read into memory."""
         part = object.__new__(Split)
-        part.x = self.x[np.sort(rows)] if len(rows) else self.x[:0]
         rows = np.sort(rows)
+        part.x = self.x[rows]
         part.objects, part.y = self.objects[rows], self.y[rows]
         part.set_id = pd.factorize(self.set_id[rows])[0]
         return part

@@ -93,9 +93,8 @@ class GraspSimulator:
     """One pybullet DIRECT client holding the hand and one object, reused for all its trials."""
 
     def __init__(self, object_urdf, config: dict):
-        cfg = config
-        grip, sim = cfg["gripper"], cfg["simulation"]
-        self.config = cfg
+        grip, sim = config["gripper"], config["simulation"]
+        self.config = config
         self.dt = float(sim["timestep"])
         self.check = max(int(sim["check_interval"]), 1)
         self.finger_length = float(grip["finger_length"])
@@ -312,15 +311,14 @@ def simulate_grasps(urdf_path, grasps: pd.DataFrame, config: dict, rng: np.rando
 
     config: the validated config (keys gripper, simulation); rng: seeded with the object's
     own seed, so its labels do not depend on which other objects are in the run."""
-    cfg = config
-    k = cfg["simulation"]["trials"]
+    k = config["simulation"]["trials"]
     n = len(grasps)
     counts = {outcome: np.zeros(n, dtype=np.int64) for outcome in OUTCOMES}
     if n:
         positions = grasps[["pos_x", "pos_y", "pos_z"]].to_numpy(dtype=float)
         quats = grasps[["quat_x", "quat_y", "quat_z", "quat_w"]].to_numpy(dtype=float)
-        offsets, rotvecs, friction = perturbations(n, cfg, rng)
-        with GraspSimulator(urdf_path, cfg) as sim:
+        offsets, rotvecs, friction = perturbations(n, config, rng)
+        with GraspSimulator(urdf_path, config) as sim:
             for g in tqdm(range(n), desc=object_name, unit="grasp", file=sys.stderr,
                           disable=not progress):
                 for pose in trial_poses(positions[g], quats[g], offsets[g], rotvecs[g],

@@ -171,10 +171,9 @@ def render_views(mesh, config: dict, rng: np.random.Generator):
 
     config: the validated config (keys views, camera, noise); rng: the noise stream, seeded
     with the object's own seed."""
-    cfg = config
     mesh = load_mesh(mesh)
     scene = make_scene(mesh)
-    cam, noise, vws = cfg["camera"], cfg["noise"], cfg["views"]
+    cam, noise, vws = config["camera"], config["noise"], config["views"]
     K = intrinsics(cam)
     poses = look_at(fibonacci_sphere(vws["count"], vws["radius"]), np.zeros(3))
 

@@ -1,12 +1,17 @@
 # Helpers for all stages: the object table and each stage's slice of the config.
 import json
 import os
+import sys
 
 from snakemake.exceptions import WorkflowError
 
 from topgrasp.dataset import SPLITS
 from topgrasp.train import METHODS
 from topgrasp.sources import GROUPS, ConfigError, list_objects
+
+# Jobs call `topgrasp`: find the one installed beside this Snakemake's Python even when its
+# environment is not activated (e.g. `.venv/bin/snakemake`). A --use-conda env still goes first.
+os.environ["PATH"] = os.pathsep.join([os.path.dirname(sys.executable), os.environ.get("PATH", "")])
 
 try:
     OBJECTS = list_objects(config).set_index("object")

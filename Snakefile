@@ -1,14 +1,17 @@
 # topgrasp: meshes -> views -> grasps -> physics labels -> templates -> sets -> models -> Table 5.
 # Thin by design: the config, its validation, the rule files and the final target.
+import os
+
 from snakemake.utils import min_version, validate
 
 min_version("9.0")
 
 
-configfile: "config/config.yaml"
+# Beside this Snakefile, so that `--directory` elsewhere still finds the embedded default.
+configfile: os.path.join(workflow.basedir, "config", "config.yaml")
 
 
-validate(config, "workflow/schemas/config.schema.yaml")
+validate(config, os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml"))
 
 
 wildcard_constraints:

@@ -1,3 +1,6 @@
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 import trimesh
@@ -24,9 +27,13 @@ def write_box(path, extents, **kwargs):
 
 @pytest.fixture(scope="session")
 def smoke_runs(tmp_path_factory):
-    """The smoke pipeline, run twice from scratch in two directories (shared by test files)."""
+    """The smoke pipeline, run twice from scratch in two directories (shared by test files).
+
+    While developing, TOPGRASP_SMOKE_RUNS=DIR1:DIR2 reuses two finished runs instead."""
     from test_workflow import snakemake
 
+    if os.environ.get("TOPGRASP_SMOKE_RUNS"):
+        return [Path(d) for d in os.environ["TOPGRASP_SMOKE_RUNS"].split(":")]
     runs = []
     for name in ("first", "second"):
         workdir = tmp_path_factory.mktemp(name)

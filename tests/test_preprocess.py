@@ -45,9 +45,13 @@ def test_user_mesh_group_by_size_and_millimetre_mesh_is_rescaled(tmp_path, confi
     assert (meta["group"], meta["scale"], meta["repairs"]) == ("medium", 1.0, "")
     path = write_box(tmp_path / "mm.obj", [50.0, 50.0, 100.0])  # millimetres
     meta, _ = run(tmp_path, config, path, group=None, target=float("nan"), name="mm")
-    assert meta["status"] == "ok" and meta["group"] == "large"
-    assert meta["max_extent"] == pytest.approx(0.3)
-    assert "rescaled" in meta["repairs"]
+    assert meta["status"] == "ok" and meta["group"] == "medium"
+    assert meta["max_extent"] == pytest.approx(0.1)
+    assert "read as millimetres" in meta["repairs"]
+    path = write_box(tmp_path / "huge.obj", [800.0, 800.0, 400.0])  # no unit makes it fit
+    meta, _ = run(tmp_path, config, path, group=None, target=float("nan"), name="huge")
+    assert meta["group"] == "large" and meta["max_extent"] == pytest.approx(0.3)
+    assert "outside every group's range, scaled to 0.3 m" in meta["repairs"]
 
 
 def test_duplicate_vertices_are_merged(tmp_path, config):
@@ -69,15 +73,26 @@ def nan_mesh(path):
     path.write_text("v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 2 4\nf 2 3 4\n")
 
 
+def soup_mesh(path):
+    """200 loose triangles in a 6 cm cube: non-manifold, no two share an edge."""
+    corners = np.random.default_rng(0).uniform(0.0, 0.06, (600, 3))
+    trimesh.Trimesh(corners, np.arange(600).reshape(-1, 3), process=False).export(path)
+
+
+def random_bytes(path):
+    path.write_bytes(np.random.default_rng(0).bytes(4000))
+
+
 @pytest.mark.parametrize(
     ("make", "reason"),
     [
         (lambda p: p.write_bytes(b""), "missing or empty"),
-        (lambda p: p.write_bytes(np.random.default_rng(0).bytes(4000)), "broken.obj"),
+        (random_bytes, "broken.obj"),
         (nan_mesh, "non-finite"),
         (flat_mesh, "flat"),
+        (soup_mesh, "triangle soup"),
     ],
-    ids=["empty", "random-bytes", "nan-vertices", "flat"],
+    ids=["empty", "random-bytes", "nan-vertices", "flat", "soup"],
 )
 def test_bad_meshes_are_rejected_with_a_reason(tmp_path, config, make, reason):
     path = tmp_path / "broken.obj"

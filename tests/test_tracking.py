@@ -19,14 +19,17 @@ with tracking.job_run("train", {"seed": sys.argv[1]}, {"lr": 0.1}) as run:
 """
 
 
+ENV = ("MLFLOW_TRACKING_URI", "MLFLOW_EXPERIMENT_ID", tracking.PARENT_ENV, tracking.SPOOL_ENV)
+
+
 @pytest.fixture
 def invocation(tmp_path, monkeypatch, config):
     monkeypatch.chdir(tmp_path)
-    for key in ("MLFLOW_TRACKING_URI", "MLFLOW_EXPERIMENT_ID", tracking.PARENT_ENV):
+    for key in ENV:
         monkeypatch.delenv(key, raising=False)
     parent = tracking.start_invocation(config, "snakemake -j2 all")
     yield parent
-    for key in ("MLFLOW_TRACKING_URI", "MLFLOW_EXPERIMENT_ID", tracking.PARENT_ENV):
+    for key in ENV:
         os.environ.pop(key, None)
 
 
@@ -51,6 +54,60 @@ def test_two_jobs_logging_at_once_lose_nothing(invocation, tmp_path):
         history = client.get_metric_history(run.info.run_id, "loss")
         assert sorted(m.step for m in history) == list(range(40))
     assert (tmp_path / "results" / "mlflow.db").exists()
+
+
+DEFERRED_JOB = """
+import sys
+from topgrasp import tracking
+with tracking.job_run("render", {"object": sys.argv[1]}, {"views": 3}, deferred=True) as run:
+    run.params({"source": "named"})
+    run.metrics({"views": 3})
+    run.artifact(sys.argv[2])
+    if sys.argv[1] == "broken":
+        raise SystemExit("render failed")
+"""
+
+
+def run_deferred(name, artifact):
+    return subprocess.run([sys.executable, "-c", DEFERRED_JOB, name, str(artifact)],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_deferred_runs_are_logged_when_the_invocation_ends(invocation, tmp_path):
+    from mlflow.tracking import MlflowClient
+
+    figure = tmp_path / "figure.png"
+    figure.write_bytes(b"png")
+    assert run_deferred("duck", figure).returncode == 0
+    assert run_deferred("broken", figure).returncode == 1
+    spool = tmp_path / "results" / ".mlflow_spool"
+    assert len(list(spool.glob("*.json"))) == 2  # nothing in the store yet
+    tracking.end_invocation("FINISHED")
+
+    client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])
+    runs = client.search_runs([os.environ["MLFLOW_EXPERIMENT_ID"]])
+    children = {r.info.run_name: r for r in runs if r.info.run_id != invocation}
+    assert set(children) == {"render/duck", "render/broken"}
+    duck = children["render/duck"]
+    assert duck.data.tags["mlflow.parentRunId"] == invocation
+    assert duck.data.tags["wildcards"] == '{"object": "duck"}'
+    assert duck.data.params == {"source": "named"} and duck.data.metrics == {"views": 3.0}
+    assert duck.info.status == "FINISHED" and duck.info.end_time >= duck.info.start_time
+    assert [a.path for a in client.list_artifacts(duck.info.run_id)] == ["figure.png"]
+    assert children["render/broken"].info.status == "FAILED"
+    assert not list(spool.glob("*.json"))
+
+
+def test_records_of_a_killed_invocation_are_logged_by_the_next(invocation, tmp_path, config):
+    from mlflow.tracking import MlflowClient
+
+    assert run_deferred("duck", tmp_path / "none.png").returncode == 0
+    # Killed: no end_invocation. The next invocation logs the record under its own parent.
+    tracking.start_invocation(config, "snakemake -j2 all")
+    client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])
+    (run,) = [r for r in client.search_runs([os.environ["MLFLOW_EXPERIMENT_ID"]])
+              if r.info.run_name == "render/duck"]
+    assert run.data.tags["mlflow.parentRunId"] == invocation
 
 
 def test_outside_a_tracked_invocation_nothing_is_logged(monkeypatch):

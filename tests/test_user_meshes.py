@@ -1,38 +1,58 @@
 """A user's own folder of meshes (`--config mesh_dir=PATH`), bad ones among them: the whole
-pipeline runs on the good meshes, and each bad one is rejected with a reason."""
+pipeline runs on the good meshes, each bad one is rejected or repaired with a reason, and the
+good meshes' outputs are the same bytes as in a run without the bad ones."""
 
 import numpy as np
 import pandas as pd
 import pytest
 import trimesh
+from test_preprocess import flat_mesh, nan_mesh, random_bytes, soup_mesh
 from test_workflow import snakemake
 
-BAD = {
-    "empty.obj": lambda p: p.write_bytes(b""),
-    "noise.obj": lambda p: p.write_bytes(np.random.default_rng(0).bytes(3000)),
-    "sheet.stl": lambda p: trimesh.Trimesh([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]],
-                                           [[0, 1, 2]]).export(p),
+GOOD = {
+    "box.obj": lambda p: trimesh.creation.box(extents=[0.05, 0.03, 0.04]).export(p),
+    "can.stl": lambda p: trimesh.creation.cylinder(radius=0.03, height=0.12).export(p),
+    "ring.ply": lambda p: trimesh.creation.torus(major_radius=0.08,
+                                                 minor_radius=0.015).export(p),
 }
+REJECTED = {
+    "empty.obj": lambda p: p.write_bytes(b""),
+    "noise.obj": random_bytes,
+    "nan.obj": nan_mesh,
+    "sheet.stl": flat_mesh,
+    "soup.obj": soup_mesh,
+}
+REPAIRED = {
+    "dense.ply": lambda p: trimesh.creation.icosphere(subdivisions=8, radius=0.05).export(p),
+    "millimetres.stl": lambda p: trimesh.creation.box(extents=[50.0, 30.0, 40.0]).export(p),
+}
+GOOD_OUTPUTS = ["meshes/{}/mesh.obj", "views/{}.npz", "grasps/{}.parquet", "labels/{}.parquet",
+                "templates/{}.npz", "templates/{}.parquet"]
+
+
+def run_on(tmp_path_factory, meshes: dict, *targets):
+    # A folder name no shell should see unquoted: were it pasted into a command, the
+    # substitution would create PWNED.
+    folder = tmp_path_factory.mktemp("meshes") / "my meshes; $(touch PWNED)"
+    folder.mkdir()
+    for name, make in meshes.items():
+        make(folder / name)
+    workdir = tmp_path_factory.mktemp("run")
+    snakemake(workdir, "-j2", *targets, "--config", f"mesh_dir={folder}")
+    assert not list(workdir.rglob("PWNED")) and not list(folder.parent.rglob("PWNED"))
+    return workdir / "results"
 
 
 @pytest.fixture(scope="module")
 def user_run(tmp_path_factory):
-    meshes = tmp_path_factory.mktemp("meshes")
-    trimesh.creation.box(extents=[0.05, 0.03, 0.04]).export(meshes / "box.obj")
-    trimesh.creation.cylinder(radius=0.03, height=0.12).export(meshes / "can.stl")
-    trimesh.creation.torus(major_radius=0.08, minor_radius=0.015).export(meshes / "ring.ply")
-    for name, make in BAD.items():
-        make(meshes / name)
-    workdir = tmp_path_factory.mktemp("run")
-    snakemake(workdir, "-j2", "all", "--config", f"mesh_dir={meshes}")
-    return workdir / "results"
+    return run_on(tmp_path_factory, GOOD | REJECTED | REPAIRED, "all")
 
 
 @pytest.mark.slow
 def test_good_meshes_go_through_every_stage(user_run):
     catalog = pd.read_csv(user_run / "catalog.csv").set_index("object")
-    ok = catalog[catalog["status"] == "ok"]
-    assert sorted(ok.index) == ["box", "can", "ring"]
+    ok = catalog.loc[["box", "can", "ring"]]
+    assert (ok["status"] == "ok").all()
     assert ok.loc["box", "group"] == "small" and ok.loc["can", "group"] == "medium"
     assert ok.loc["ring", "group"] == "large"
     assert (ok["source"] == "mesh_dir").all() and (ok["scale"] == 1.0).all()
@@ -46,11 +66,34 @@ def test_good_meshes_go_through_every_stage(user_run):
 @pytest.mark.slow
 def test_bad_meshes_are_rejected_with_reasons_and_empty_outputs(user_run):
     catalog = pd.read_csv(user_run / "catalog.csv").set_index("object")
-    reasons = catalog.loc[["empty", "noise", "sheet"], "reason"]
-    assert (catalog.loc[reasons.index, "status"] == "rejected").all()
+    names = [name.split(".")[0] for name in REJECTED]
+    assert (catalog.loc[names, "status"] == "rejected").all()
+    reasons = catalog.loc[names, "reason"]
     assert "missing or empty" in reasons["empty"]
     assert "noise.obj" in reasons["noise"]
+    assert "non-finite" in reasons["nan"]
     assert "flat" in reasons["sheet"]
-    for name in reasons.index:
+    assert "triangle soup" in reasons["soup"]
+    for name in names:
         assert len(pd.read_parquet(user_run / "labels" / f"{name}.parquet")) == 0
         assert len(np.load(user_run / "views" / f"{name}.npz")["depth"]) == 0
+
+
+@pytest.mark.slow
+def test_fixable_meshes_are_repaired_and_say_how(user_run):
+    catalog = pd.read_csv(user_run / "catalog.csv").set_index("object")
+    dense, millimetres = catalog.loc["dense"], catalog.loc["millimetres"]
+    assert dense["status"] == "ok" and dense["faces_in"] == 1_310_720
+    assert dense["faces"] == 100_000 and "decimated from 1310720" in dense["repairs"]
+    assert millimetres["status"] == "ok" and millimetres["max_extent"] == pytest.approx(0.05)
+    assert millimetres["group"] == "small" and "read as millimetres" in millimetres["repairs"]
+    for name in ("dense", "millimetres"):
+        assert len(pd.read_parquet(user_run / "labels" / f"{name}.parquet")) > 0
+
+
+@pytest.mark.slow
+def test_bad_meshes_change_nothing_for_the_good_ones(user_run, tmp_path_factory):
+    targets = [path.format(name.split(".")[0]) for name in GOOD for path in GOOD_OUTPUTS]
+    alone = run_on(tmp_path_factory, GOOD, *(f"results/{target}" for target in targets))
+    for target in targets:
+        assert (alone / target).read_bytes() == (user_run / target).read_bytes(), target

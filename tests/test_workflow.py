@@ -1,8 +1,10 @@
 """The Snakemake workflow itself: config validation at start-up, the whole DAG, a smoke run of
 config/smoke.yaml and its reproducibility. Runs real `snakemake` in temporary directories."""
 
+import re
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +39,8 @@ def write_config(path, **overrides):
         ({"views": {"cuont": 3}}, "cuont"),
         ({"views": {"count": "three"}}, "'three' is not of type 'integer'"),
         ({"grasps": {"rolls": 0}}, "rolls"),
+        ({"simulation": {"trials": -2}}, "-2 is less than the minimum of 1"),
+        ({"labels": {"threshold": 1.5}}, "1.5 is greater than the maximum of 1"),
         ({"sources": {"random_urdfs": 0, "named": [], "bottles": 0}}, "yields no objects"),
         ({"mesh_dir": "/no/such/folder"}, "mesh_dir"),
     ],
@@ -80,24 +84,41 @@ def test_smoke_run_produces_every_stage_output(smoke_runs):
         assert (workdir / "logs" / name).exists(), name
 
 
+def finished_jobs(workdir) -> Counter:
+    """Rule -> number of jobs Snakemake finished, from its log of the (only) invocation."""
+    (log,) = (workdir / ".snakemake" / "log").glob("*.snakemake.log")
+    return Counter(re.findall(r"Finished jobid: \d+ \(Rule: (\w+)\)", log.read_text()))
+
+
 @pytest.mark.slow
-def test_smoke_run_is_tracked_in_mlflow(smoke_runs):
+def test_smoke_run_logs_exactly_one_child_run_per_job(smoke_runs):
     from mlflow.tracking import MlflowClient
 
-    client = MlflowClient(f"sqlite:///{smoke_runs[0] / 'results' / 'mlflow.db'}")
+    workdir = smoke_runs[0]
+    client = MlflowClient(f"sqlite:///{workdir / 'results' / 'mlflow.db'}")
     experiment = client.get_experiment_by_name("topgrasp")
-    runs = client.search_runs([experiment.experiment_id])
+    runs = client.search_runs([experiment.experiment_id], max_results=5000)
     parents = [r for r in runs if "mlflow.parentRunId" not in r.data.tags]
     assert len(parents) == 1 and parents[0].info.status == "FINISHED"
-    sets = [r for r in runs if r.data.tags.get("rule") == "sets"]
-    assert len(sets) == 1
-    train = [r for r in runs if r.data.tags.get("rule") == "train"]
-    assert len(train) == 3 * 4 * 2  # methods x groups x stand-offs, one seed
-    assert all(r.data.tags["mlflow.parentRunId"] == parents[0].info.run_id for r in train)
-    assert len([r for r in runs if r.data.tags.get("rule") == "report"]) == 1
-    assert sets[0].data.tags["mlflow.parentRunId"] == parents[0].info.run_id
-    assert "bottles/train/data_ratio" in sets[0].data.metrics
-    assert [a.path for a in client.list_artifacts(sets[0].info.run_id)] == ["stats.csv"]
+    children = [r for r in runs if r is not parents[0]]
+    assert all(r.data.tags["mlflow.parentRunId"] == parents[0].info.run_id for r in children)
+    assert all(r.info.status == "FINISHED" for r in children)
+    jobs = finished_jobs(workdir)
+    del jobs["all"]  # the target rule runs nothing
+    assert Counter(r.data.tags["rule"] for r in children) == jobs
+    assert len({r.info.run_name for r in children}) == len(children)  # one per wildcards
+    assert not list((workdir / "results" / ".mlflow_spool").glob("*.json"))  # all logged
+
+    by_name = {r.info.run_name: r for r in children}
+    duck = by_name["preprocess/duck"].data
+    assert duck.params["status"] == "ok" and duck.metrics["faces"] > 0
+    assert by_name["simulate/duck"].data.metrics["trials"] > 0
+    templates = by_name["templates/duck"].info.run_id
+    assert [a.path for a in client.list_artifacts(templates)] == ["templates_duck.png"]
+    sets = by_name["sets"]
+    assert "bottles/train/data_ratio" in sets.data.metrics
+    assert [a.path for a in client.list_artifacts(sets.info.run_id)] == ["stats.csv"]
+    assert len(jobs) == 12 and jobs["train"] == 3 * 4 * 2  # methods x groups x stand-offs
 
 
 @pytest.mark.slow
@@ -127,21 +148,39 @@ def test_smoke_run_writes_table5_and_fig6(smoke_runs):
     assert table.loc["data ratio"].ne("n/a").all()  # every group has test objects
 
 
-def jobs_to_run(workdir, **overrides):
-    """The rules `snakemake -n` would run after changing the smoke config's `overrides`."""
+def jobs_to_run(workdir, **overrides) -> Counter:
+    """Rule -> jobs `snakemake -n` would run after changing the smoke config's `overrides`."""
     config = write_config(workdir / "changed.yaml", **overrides)
     out = snakemake(workdir, "-n", "all", configfile=config).stdout
     if "Job stats:" not in out:
-        return set()  # nothing to be done
+        return Counter()  # nothing to be done
     table = out[out.index("Job stats:"):].split("\n\n")[0].splitlines()[3:]
-    return {line.split()[0] for line in table} - {"total"}
+    counts = Counter({line.split()[0]: int(line.split()[1]) for line in table})
+    del counts["total"]
+    return counts
 
 
 @pytest.mark.slow
 def test_label_threshold_reruns_binarize_onward_never_the_simulation(smoke_runs):
-    assert jobs_to_run(smoke_runs[0]) == set()
+    assert jobs_to_run(smoke_runs[0]) == Counter()
     rerun = jobs_to_run(smoke_runs[0], labels={"threshold": 0.5})
-    assert rerun == {"binarize", "split", "sets", "train", "report", "all"}
+    assert set(rerun) == {"binarize", "split", "sets", "train", "report", "all"}
+
+
+@pytest.mark.slow
+def test_ranking_learning_rate_reruns_only_ranking_training_and_the_tables(smoke_runs):
+    config = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
+    training = config["training"]
+    training["ranking"] = {**training.get("ranking", {}), "lr": 0.005}
+    rerun = jobs_to_run(smoke_runs[0], training=training)
+    assert rerun == Counter({"train": 4 * 2, "report": 1, "all": 1})  # groups x stand-offs
+
+
+@pytest.mark.slow
+def test_number_of_views_reruns_rendering_onward_not_meshes_or_simulation(smoke_runs):
+    rerun = jobs_to_run(smoke_runs[0], views={"count": 4})
+    assert set(rerun) == {"render", "templates", "sets", "train", "report", "all"}
+    assert rerun["render"] == 8
 
 
 @pytest.mark.slow

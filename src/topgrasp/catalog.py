@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from topgrasp import io
+from topgrasp import io, tracking
 
 # Leading columns in this order; any others follow alphabetically.
 FIRST = ["object", "source", "group", "status", "reason", "repairs", "scale", "max_extent",
@@ -18,9 +18,13 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> None:
-    table = build_catalog(args.meta)
-    io.write_csv(args.out, table)
-    counts = table.groupby(["group", "status"]).size()
+    with tracking.job_run("catalog", deferred=True) as job:
+        table = build_catalog(args.meta)
+        io.write_csv(args.out, table)
+        counts = table.groupby(["group", "status"]).size()
+        if job:
+            job.metrics({f"{group}/{status}": n for (group, status), n in counts.items()})
+            job.artifact(args.out)
     print(counts.to_string())
     for row in table[table["status"] == "rejected"].itertuples():
         print(f"rejected {row.object}: {row.reason}")

@@ -19,6 +19,7 @@ STAGES = {
     "dataset": "dataset",
     "train": "train",
     "report": "report",
+    "predict": "predict",
 }
 
 

@@ -5,6 +5,7 @@ Snakemake validates config/*.yaml against it, and this module does the same for 
 benchmarks and the command line, so no stage keeps defaults of its own."""
 
 import copy
+import json
 from pathlib import Path
 
 import yaml
@@ -28,5 +29,49 @@ def load_config_file(path, overrides: dict | None = None) -> dict:
     return load_config(config)
 
 
+def schema_keys(node: dict | None = None, prefix: str = ""):
+    """(dotted key, schema node) for every key of the schema, sections before their keys."""
+    node = node if node is not None else yaml.safe_load(SCHEMA_PATH.read_text())
+    for name, child in node.get("properties", {}).items():
+        key = f"{prefix}{name}"
+        yield key, child
+        yield from schema_keys(child, f"{key}.")
+
+
+def _kind(node: dict) -> str:
+    if "enum" in node:
+        return " \\| ".join(map(str, node["enum"]))
+    kind = node.get("type", "array" if "$ref" in node else "")
+    return " or ".join(kind) if isinstance(kind, list) else kind
+
+
+def reference_markdown() -> str:
+    """docs/configuration.md: every key with its type, default and description."""
+    lines = ["# Configuration reference", "",
+             "Generated from `workflow/schemas/config.schema.yaml` by",
+             "`python -m topgrasp.config --markdown > docs/configuration.md` (a test keeps it",
+             "in step). Every key has a default; a config file sets only what differs, e.g.",
+             "`config/smoke.yaml`. Unknown keys and out-of-range values stop Snakemake before",
+             "any job runs.", ""]
+    for key, node in schema_keys():
+        description = " ".join(node["description"].split())
+        if node.get("type") == "object":
+            lines += ["", f"## `{key}`" if "." not in key else f"### `{key}`", "",
+                      description, "", "| key | type | default | meaning |",
+                      "|---|---|---|---|"]
+            continue
+        default = json.dumps(node["default"])
+        if "." not in key:  # a top-level scalar: a table of its own
+            lines += ["", f"## `{key}`", "", "| key | type | default | meaning |",
+                      "|---|---|---|---|"]
+        lines.append(f"| `{key}` | {_kind(node)} | `{default}` | {description} |")
+    return "\n".join(lines) + "\n"
+
+
 if __name__ == "__main__":
-    print(yaml.safe_dump(load_config(), sort_keys=False))
+    import sys
+
+    if sys.argv[1:] == ["--markdown"]:
+        print(reference_markdown(), end="")
+    else:
+        print(yaml.safe_dump(load_config(), sort_keys=False))

@@ -100,26 +100,42 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> None:
-    if args.step == "binarize":
-        frames = []
-        for path in args.labels:
-            labels = pd.read_parquet(path)
-            labels.insert(0, "object", Path(path).stem)
-            frames.append(labels)
-        table = pd.concat(frames, ignore_index=True)
-        table["y"] = binarize(table, args.config["labels"]["threshold"])
-        io.write_parquet(args.out, table[["object", "grasp_id", "p", "y"]])
-    elif args.step == "split":
-        catalog = pd.read_csv(args.catalog)
-        catalog = catalog[catalog["status"] == "ok"]
-        labels = pd.read_parquet(args.labels)
-        positive = labels.groupby("object")["y"].max() > 0
-        objects = catalog[["object", "group"]].assign(
-            has_positive=catalog["object"].map(positive).fillna(False).astype(bool))
-        split = args.config["split"]
-        io.write_csv(args.out, split_objects(objects, split["test_fraction"], args.config["seed"]))
-    else:
+    if args.step == "sets":
         write_sets(args)
+        return
+    with tracking.job_run(args.step, config=args.config, deferred=True) as job:
+        if args.step == "binarize":
+            metrics = write_labels(args)
+        else:
+            metrics = write_split(args)
+        if job:
+            job.metrics(metrics)
+
+
+def write_labels(args) -> dict:
+    frames = []
+    for path in args.labels:
+        labels = pd.read_parquet(path)
+        labels.insert(0, "object", Path(path).stem)
+        frames.append(labels)
+    table = pd.concat(frames, ignore_index=True)
+    table["y"] = binarize(table, args.config["labels"]["threshold"])
+    io.write_parquet(args.out, table[["object", "grasp_id", "p", "y"]])
+    return {"grasps": len(table), "positives": int((table["y"] > 0).sum())}
+
+
+def write_split(args) -> dict:
+    catalog = pd.read_csv(args.catalog)
+    catalog = catalog[catalog["status"] == "ok"]
+    labels = pd.read_parquet(args.labels)
+    positive = labels.groupby("object")["y"].max() > 0
+    objects = catalog[["object", "group"]].assign(
+        has_positive=catalog["object"].map(positive).fillna(False).astype(bool))
+    split = args.config["split"]
+    table = split_objects(objects, split["test_fraction"], args.config["seed"])
+    io.write_csv(args.out, table)
+    counts = table.groupby(["group", "split"]).size()
+    return {f"{group}/{name}/objects": n for (group, name), n in counts.items()}
 
 
 def write_sets(args) -> None:

@@ -17,6 +17,13 @@ class ProbeForest:
                                              min_samples_leaf=min_samples_leaf, n_jobs=1,
                                              random_state=seed)
 
+    @classmethod
+    def from_parts(cls, cells: np.ndarray, forest: RandomForestClassifier) -> "ProbeForest":
+        """A trained forest from its probe cells and scikit-learn forest (a model file)."""
+        model = object.__new__(cls)
+        model.cells, model.forest = np.asarray(cells), forest
+        return model
+
     def features(self, x) -> np.ndarray:
         flat = np.asarray(x).reshape(len(x), x.shape[1], -1)
         return flat[:, :, self.cells].reshape(len(x), -1).astype(np.float32)

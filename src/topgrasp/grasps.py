@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import trimesh
 
-from topgrasp import io
+from topgrasp import io, tracking
 from topgrasp.catalog import rejected_reason
 from topgrasp.geometry import hand_rotation, matrix_to_quaternion
 
@@ -25,15 +25,20 @@ def add_arguments(parser) -> None:
 
 def run(args) -> None:
     settings = args.config["grasps"]
-    reason = rejected_reason(Path(args.mesh).parent)
-    if reason:
-        print(f"object rejected in preprocessing ({reason}): writing no grasps")
-        grasps = grasp_table(np.zeros((0, 3)), np.zeros((0, 3)), settings)
-    else:
-        mesh = trimesh.load(args.mesh, force="mesh")
-        grasps = sample_grasps(mesh, settings, np.random.default_rng(args.seed))
-    io.write_parquet(args.out, grasps)
-    print(f"{len(grasps)} grasps from {grasps['point_id'].nunique()} contact points")
+    wildcards = {"object": Path(args.out).stem}
+    with tracking.job_run("grasps", wildcards, args.config, deferred=True) as job:
+        reason = rejected_reason(Path(args.mesh).parent)
+        if reason:
+            print(f"object rejected in preprocessing ({reason}): writing no grasps")
+            grasps = grasp_table(np.zeros((0, 3)), np.zeros((0, 3)), settings)
+        else:
+            mesh = trimesh.load(args.mesh, force="mesh")
+            grasps = sample_grasps(mesh, settings, np.random.default_rng(args.seed))
+        io.write_parquet(args.out, grasps)
+        points = grasps["point_id"].nunique()
+        if job:
+            job.metrics({"grasps": len(grasps), "contact_points": points})
+    print(f"{len(grasps)} grasps from {points} contact points")
 
 
 def farthest_points(points: np.ndarray, count: int) -> np.ndarray:

@@ -14,9 +14,12 @@ import numpy as np
 import pybullet_data
 import trimesh
 
-from topgrasp import io
+from topgrasp import io, tracking
 from topgrasp.bottles import bottle_mesh
 from topgrasp.sources import SIZE_GROUPS
+
+# A mesh where fewer than this share of triangles share an edge with another is a soup.
+SOUP_SHARE = 0.5
 
 
 class RejectedMesh(Exception):
@@ -34,10 +37,16 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> None:
-    meta = preprocess(
-        args.object, args.source, args.path, args.group or None, args.target_extent, args.seed,
-        Path(args.out), args.config,
-    )
+    with tracking.job_run("preprocess", {"object": args.object}, args.config,
+                          deferred=True) as job:
+        meta = preprocess(
+            args.object, args.source, args.path, args.group or None, args.target_extent,
+            args.seed, Path(args.out), args.config,
+        )
+        if job:
+            job.params({key: meta[key] for key in ("source", "group", "status", "reason",
+                                                   "repairs")})
+            job.metrics(tracking.numbers(meta))
     print(json.dumps(meta, indent=2))
 
 
@@ -68,6 +77,12 @@ def repair(mesh: trimesh.Trimesh, max_faces: int, min_thickness_ratio: float) ->
     mesh.remove_unreferenced_vertices()
     if len(mesh.faces) == 0:
         raise RejectedMesh("every triangle of the mesh is degenerate")
+    connected = np.unique(mesh.face_adjacency).size  # faces sharing an edge with another
+    if connected < SOUP_SHARE * len(mesh.faces):
+        raise RejectedMesh(
+            f"mesh is a triangle soup: only {connected} of its {len(mesh.faces)} triangles "
+            "share an edge with another, so it describes no surface to grasp"
+        )
     if len(mesh.vertices) < vertices:
         repairs.append(f"merged {vertices - len(mesh.vertices)} duplicate vertices")
     if len(mesh.faces) < faces:
@@ -92,19 +107,39 @@ def decimate(mesh: trimesh.Trimesh, max_faces: int) -> trimesh.Trimesh:
     o3d_mesh = o3d.geometry.TriangleMesh(
         o3d.utility.Vector3dVector(mesh.vertices), o3d.utility.Vector3iVector(mesh.faces)
     )
+    if len(mesh.faces) > 4 * max_faces:
+        # Quadric decimation of a million faces takes ~20 s; first merge vertices on a grid
+        # sized for about 2 * max_faces faces (faces ~ 2 * area / voxel^2), then decimate.
+        voxel = float(np.sqrt(mesh.area / max_faces))
+        o3d_mesh = o3d_mesh.simplify_vertex_clustering(voxel_size=voxel)
     small = o3d_mesh.simplify_quadric_decimation(target_number_of_triangles=max_faces)
     return trimesh.Trimesh(np.asarray(small.vertices), np.asarray(small.triangles))
 
 
-def choose_group(extent: float, size_range: dict) -> tuple[str, float]:
-    """Group of a user mesh by its largest extent, and the extent to scale it to (the nearest
-    in-range size: unchanged when it already fits a group)."""
-    for group in SIZE_GROUPS:
-        low, high = size_range[group]
-        if low <= extent <= high:
-            return group, extent
+# Unit mistakes a user mesh may carry: (name, factor to metres), tried in this order.
+UNITS = (("millimetres", 1e-3), ("centimetres", 1e-2))
+
+
+def choose_group(extent: float, size_range: dict) -> tuple[str, float, str]:
+    """Group of a user mesh by its largest extent, the extent to scale it to, and the repair
+    made ("" when it already fits a group). An extent that fits no group but does once read
+    as millimetres (or centimetres) is read so; else it goes to the nearest group's bound."""
+
+    def fitting(size):
+        return next((g for g in SIZE_GROUPS
+                     if size_range[g][0] <= size <= size_range[g][1]), None)
+
+    if fitting(extent):
+        return fitting(extent), extent, ""
+    for unit, factor in UNITS:
+        if fitting(extent * factor):
+            return (fitting(extent * factor), extent * factor,
+                    f"rescaled: largest extent {extent:.4g} fits no group in metres, read as "
+                    f"{unit} ({extent * factor:.4g} m)")
     nearest = min(SIZE_GROUPS, key=lambda g: min(abs(extent - b) for b in size_range[g]))
-    return nearest, float(np.clip(extent, *size_range[nearest]))
+    target = float(np.clip(extent, *size_range[nearest]))
+    return nearest, target, (f"rescaled: largest extent {extent:.4g} m is outside every "
+                             f"group's range, scaled to {target:.4g} m")
 
 
 def convex_decomposition(mesh_path: Path, out_path: Path, resolution: int) -> int:
@@ -173,10 +208,8 @@ def _prepare(name, source, path, group, target_extent, seed, out: Path, config) 
     repairs = repair(mesh, settings["max_faces"], settings["min_thickness_ratio"])
     native_extent = float(mesh.extents.max())
     if group is None:
-        group, target_extent = choose_group(native_extent, config["size_range"])
-        if not np.isclose(target_extent, native_extent):
-            repairs.append(f"rescaled: largest extent {native_extent:.4g} m is outside every "
-                           f"group's range, scaled to {target_extent:.4g} m")
+        group, target_extent, rescaled = choose_group(native_extent, config["size_range"])
+        repairs += [rescaled] if rescaled else []
     elif np.isnan(target_extent):
         target_extent = float(np.clip(native_extent, *config["size_range"][group]))
     scale = target_extent / native_extent

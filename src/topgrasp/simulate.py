@@ -29,7 +29,7 @@ import pandas as pd
 import pybullet as p
 from tqdm import tqdm
 
-from topgrasp import io
+from topgrasp import io, tracking
 
 OUTCOMES = ("collision", "no_contact", "slipped", "success", "invalid")
 LABEL_COLUMNS = ("grasp_id", "trials", "valid", *OUTCOMES, "p")
@@ -49,9 +49,13 @@ def add_arguments(parser) -> None:
 def run(args) -> None:
     grasps = pd.read_parquet(args.grasps)  # empty for an object rejected in preprocessing
     name = Path(args.urdf).resolve().parent.name
-    labels = simulate_grasps(args.urdf, grasps, args.config, np.random.default_rng(args.seed),
-                             name)
-    io.write_parquet(args.out, labels)
+    with tracking.job_run("simulate", {"object": name}, args.config, deferred=True) as job:
+        labels = simulate_grasps(args.urdf, grasps, args.config,
+                                 np.random.default_rng(args.seed), name)
+        io.write_parquet(args.out, labels)
+        if job:
+            job.metrics({"grasps": len(labels), "mean_p": labels["p"].mean(),
+                         **{key: labels[key].sum() for key in ("trials", *OUTCOMES)}})
     print(f"{name}: {len(labels)} grasps, {int(labels['success'].sum())} successful trials of "
           f"{int(labels['trials'].sum())}, mean p {labels['p'].mean():.3f}")
 

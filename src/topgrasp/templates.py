@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from topgrasp import io
+from topgrasp import io, tracking
 from topgrasp.catalog import rejected_reason
 from topgrasp.geometry import hand_rotation
 
@@ -174,16 +174,21 @@ def object_templates(name, views, grasps: pd.DataFrame, settings):
 
 def run(args) -> None:
     settings = args.config["templates"]
-    reason = rejected_reason(args.mesh)
-    grasps = pd.read_parquet(args.grasps)
-    if reason:
-        grasps = grasps.iloc[:0]
-    with np.load(args.views) as data:
-        views = {key: data[key] for key in data.files}
-    templates, index = object_templates(args.object, views, grasps, settings)
-    io.write_npz(args.out, templates=templates)
-    io.write_parquet(args.index, index)
-    from topgrasp.figures import plot_templates
+    with tracking.job_run("templates", {"object": args.object}, args.config,
+                          deferred=True) as job:
+        reason = rejected_reason(args.mesh)
+        grasps = pd.read_parquet(args.grasps)
+        if reason:
+            grasps = grasps.iloc[:0]
+        with np.load(args.views) as data:
+            views = {key: data[key] for key in data.files}
+        templates, index = object_templates(args.object, views, grasps, settings)
+        io.write_npz(args.out, templates=templates)
+        io.write_parquet(args.index, index)
+        from topgrasp.figures import plot_templates
 
-    plot_templates(Path(args.figure), args.object, views, templates, index)
+        plot_templates(Path(args.figure), args.object, views, templates, index)
+        if job:
+            job.metrics({"templates": len(templates), "views": index["view"].nunique()})
+            job.artifact(args.figure)
     print(f"{len(templates)} templates from {index['view'].nunique()} views")

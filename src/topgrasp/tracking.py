@@ -4,7 +4,13 @@ The Snakefile's `onstart` creates the store, the experiment and the parent run o
 single Snakemake process, and exports them to the jobs through environment variables:
 MLFLOW_TRACKING_URI, MLFLOW_EXPERIMENT_ID and TOPGRASP_PARENT_RUN. A job then opens its child
 run with `job_run(...)`. Without those variables (a stage run by hand, a unit test) nothing
-is logged. SQLite allows one writer at a time; "database is locked" is retried, never shown."""
+is logged. SQLite allows one writer at a time; "database is locked" is retried, never shown.
+
+The short per-object data jobs defer theirs (`job_run(..., deferred=True)`): importing mlflow
+and opening the store would cost each of them seconds, so they write their run as a small
+JSON record into a spool folder (TOPGRASP_RUN_SPOOL), and Snakemake's own process logs all
+records as child runs when the invocation ends (`flush_spool`). Records left by an invocation
+that was killed are logged, under their own parent, when the next one starts."""
 
 import functools
 import hashlib
@@ -17,6 +23,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 PARENT_ENV = "TOPGRASP_PARENT_RUN"
+SPOOL_ENV = "TOPGRASP_RUN_SPOOL"
 
 
 def retry_locked(call, *args, attempts: int = 60, **kwargs):
@@ -29,6 +36,18 @@ def retry_locked(call, *args, attempts: int = 60, **kwargs):
                 raise
             time.sleep(min(2.0, 0.05 * 2**attempt) * (0.5 + random.random()))
     raise AssertionError("unreachable")
+
+
+def _milliseconds() -> int:
+    return int(time.time() * 1000)
+
+
+def numbers(values: dict) -> dict:
+    """The finite numeric entries of `values` (booleans as 0/1), as metrics."""
+    import math
+
+    return {k: float(v) for k, v in values.items()
+            if isinstance(v, int | float) and math.isfinite(v)}
 
 
 def default_uri(results_dir: str = "results") -> str:
@@ -69,19 +88,46 @@ def start_invocation(config: dict, command: str) -> str:
         "git_commit": git_commit(), "config_hash": config_hash(config),
         "command": command[:5000]})
     retry_locked(client.log_param, run.info.run_id, "config", json.dumps(config, sort_keys=True))
+    spool = Path("results", ".mlflow_spool").resolve()
+    flush_spool(client, spool)
     os.environ.update({"MLFLOW_TRACKING_URI": uri, "MLFLOW_EXPERIMENT_ID": experiment_id,
-                       PARENT_ENV: run.info.run_id})
+                       PARENT_ENV: run.info.run_id, SPOOL_ENV: str(spool)})
     return run.info.run_id
 
 
 def end_invocation(status: str) -> None:
-    """Mark the parent run FINISHED or FAILED (called by onsuccess / onerror)."""
+    """Log the deferred child runs, then mark the parent run FINISHED or FAILED (called by
+    onsuccess / onerror)."""
     if PARENT_ENV not in os.environ:
         return
     from mlflow.tracking import MlflowClient
 
     client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])
+    flush_spool(client, Path(os.environ[SPOOL_ENV]))
     retry_locked(client.set_terminated, os.environ[PARENT_ENV], status)
+
+
+def flush_spool(client, spool: Path) -> int:
+    """Log every deferred run record in `spool` as a child run; returns how many. A record is
+    deleted once its run is logged, so a flush cut short logs the rest next time."""
+    from mlflow.entities import Metric, Param
+
+    records = sorted(spool.glob("*.json")) if spool.is_dir() else []
+    for path in records:
+        record = json.loads(path.read_text())
+        run = retry_locked(client.create_run, record["experiment_id"], record["start_time"],
+                           record["tags"], record["name"])
+        run_id = run.info.run_id
+        retry_locked(client.log_batch, run_id,
+                     metrics=[Metric(k, v, record["end_time"], 0)
+                              for k, v in record["metrics"].items()],
+                     params=[Param(k, v) for k, v in record["params"].items()])
+        for artifact in record["artifacts"]:
+            if Path(artifact).exists():  # a later job may have replaced it
+                retry_locked(client.log_artifact, run_id, artifact)
+        retry_locked(client.set_terminated, run_id, record["status"], record["end_time"])
+        path.unlink()
+    return len(records)
 
 
 class JobRun:
@@ -99,38 +145,76 @@ class JobRun:
     def metrics(self, metrics: dict, step: int = 0) -> None:
         from mlflow.entities import Metric
 
-        now = int(time.time() * 1000)
-        batch = [Metric(k, float(v), now, step) for k, v in metrics.items()]
+        batch = [Metric(k, float(v), _milliseconds(), step) for k, v in metrics.items()]
         retry_locked(self.client.log_batch, self.run_id, metrics=batch)
 
     def artifact(self, path) -> None:
         retry_locked(self.client.log_artifact, self.run_id, str(path))
 
 
+class DeferredRun:
+    """A child run's params, metrics and artifacts, gathered for a spool record."""
+
+    def __init__(self):
+        self.record_params, self.record_metrics, self.record_artifacts = {}, {}, []
+
+    def params(self, params: dict) -> None:
+        self.record_params.update({k: str(v)[:6000] for k, v in params.items()})
+
+    def metrics(self, metrics: dict) -> None:
+        self.record_metrics.update({k: float(v) for k, v in metrics.items()})
+
+    def artifact(self, path) -> None:
+        self.record_artifacts.append(str(Path(path).resolve()))
+
+
 @contextmanager
-def job_run(rule: str, wildcards: dict | None = None, config: dict | None = None):
+def job_run(rule: str, wildcards: dict | None = None, config: dict | None = None,
+            deferred: bool = False):
     """A child run of this invocation's parent for one job, or None outside a tracked run.
 
-    Tags: rule, wildcards, git commit, hash of the stage's config."""
+    Tags: rule, wildcards, git commit, hash of the stage's config. `deferred`: a DeferredRun
+    (params, metrics, artifacts only), logged when the invocation ends; see the module doc."""
     if PARENT_ENV not in os.environ:
         yield None
+        return
+    wildcards = wildcards or {}
+    name = "/".join([rule, *map(str, wildcards.values())])
+    tags = {"mlflow.parentRunId": os.environ[PARENT_ENV], "rule": rule,
+            "wildcards": json.dumps(wildcards, sort_keys=True), "git_commit": git_commit(),
+            "config_hash": config_hash(config or {})}
+    if deferred:
+        with _deferred_run(name, tags) as run:
+            yield run
         return
     from mlflow.tracking import MlflowClient
 
     client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])
-    wildcards = wildcards or {}
-    name = "/".join([rule, *map(str, wildcards.values())])
     run = retry_locked(client.create_run, os.environ["MLFLOW_EXPERIMENT_ID"], run_name=name,
-                       tags={"mlflow.parentRunId": os.environ[PARENT_ENV], "rule": rule,
-                             "wildcards": json.dumps(wildcards, sort_keys=True),
-                             "git_commit": git_commit(),
-                             "config_hash": config_hash(config or {})})
+                       tags=tags)
     try:
         yield JobRun(client, run.info.run_id)
     except BaseException:
         retry_locked(client.set_terminated, run.info.run_id, "FAILED")
         raise
     retry_locked(client.set_terminated, run.info.run_id, "FINISHED")
+
+
+@contextmanager
+def _deferred_run(name: str, tags: dict):
+    from topgrasp import io
+
+    run, start, status = DeferredRun(), _milliseconds(), "FAILED"
+    try:
+        yield run
+        status = "FINISHED"
+    finally:
+        record = {"name": name, "tags": tags, "experiment_id": os.environ["MLFLOW_EXPERIMENT_ID"],
+                  "start_time": start, "end_time": _milliseconds(), "status": status,
+                  "params": run.record_params, "metrics": run.record_metrics,
+                  "artifacts": run.record_artifacts}
+        spool = Path(os.environ[SPOOL_ENV])
+        io.write_json(spool / f"{start}-{name.replace('/', '-')}-{os.getpid()}.json", record)
 
 
 def log_model(run: JobRun, model, example) -> None:

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from topgrasp import io, tracking
+from topgrasp import io, model_file, tracking
 from topgrasp.evaluate import choose_threshold, object_folds, top1_accuracy
 
 METHODS = ("forest", "cnn", "ranking")
@@ -133,19 +133,16 @@ def add_arguments(parser) -> None:
     parser.add_argument("--threads", type=int, default=1)
 
 
-def save_model(model, path: Path) -> None:
-    """Torch models as a state dict, forests with skops: neither needs pickle to load."""
-    with io.atomic_path(path) as tmp:
-        if hasattr(model, "state_dict"):
-            import torch
+# Settings that made a model's training data: topgrasp predict extracts templates with them.
+DATA_SETTINGS = ("camera", "views", "grasps", "templates", "sets")
 
-            torch.save(model.state_dict(), tmp)
-        elif model is None:
-            tmp.write_bytes(b"")
-        else:
-            import skops.io
 
-            skops.io.dump({"cells": model.cells, "forest": model.forest}, tmp)
+def model_info(result: dict, config: dict) -> dict:
+    """What a model file says about its model (topgrasp.model_file)."""
+    keys = ("method", "group", "standoff", "seed", "tau", "template_shape")
+    return {**{key: result[key] for key in keys},
+            "settings": {**{key: config[key] for key in DATA_SETTINGS},
+                         "cnn": config["training"].get("cnn")}}  # None for the forest
 
 
 def run(args) -> None:
@@ -166,7 +163,7 @@ def run(args) -> None:
         result = evaluate(args.method, args.group, args.standoff, args.seed, Path(args.data),
                           args.config, device, run)
         model, history = result.pop("model"), result.pop("history")
-        save_model(model, Path(args.model))
+        model_file.save(model, args.model, model_info(result, args.config))
         io.write_npz(Path(args.metrics).with_suffix(".npz"),
                      **{k: np.asarray(v) for k, v in history.items()})
         io.write_json(args.metrics, result)

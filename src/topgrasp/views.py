@@ -11,6 +11,7 @@ import numpy as np
 import open3d as o3d
 import trimesh
 
+from topgrasp import tracking
 from topgrasp.catalog import rejected_reason
 from topgrasp.geometry import fibonacci_sphere, look_at
 from topgrasp.io import write_npz
@@ -217,11 +218,16 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> None:
-    reason = rejected_reason(Path(args.mesh).parent)
-    if reason:
-        print(f"object rejected in preprocessing ({reason}): writing no views")
-        arrays = empty_views(args.config["camera"])
-    else:
-        arrays = render_views(args.mesh, args.config, np.random.default_rng(args.seed))
-    write_npz(args.out, **arrays)
-    print(f"{len(arrays['camera_poses'])} views, {len(arrays['points'])} points")
+    wildcards = {"object": Path(args.out).stem}
+    with tracking.job_run("render", wildcards, args.config, deferred=True) as job:
+        reason = rejected_reason(Path(args.mesh).parent)
+        if reason:
+            print(f"object rejected in preprocessing ({reason}): writing no views")
+            arrays = empty_views(args.config["camera"])
+        else:
+            arrays = render_views(args.mesh, args.config, np.random.default_rng(args.seed))
+        write_npz(args.out, **arrays)
+        views, points = len(arrays["camera_poses"]), len(arrays["points"])
+        if job:
+            job.metrics({"views": views, "points": points})
+    print(f"{views} views, {points} points")

@@ -6,7 +6,7 @@ import sys
 from snakemake.exceptions import WorkflowError
 
 from topgrasp.dataset import SPLITS
-from topgrasp.train import METHODS
+from topgrasp.train import DATA_SETTINGS, METHODS
 from topgrasp.sources import GROUPS, ConfigError, list_objects
 
 # Jobs call `topgrasp`: find the one installed beside this Snakemake's Python even when its
@@ -50,8 +50,10 @@ def method_config(method):
     training = config["training"]
     own = {"forest": ["forest"], "cnn": ["cnn", "classifier"], "ranking": ["cnn", "ranking"]}
     keys = ["device", "threads", "cv_folds", *own[method]]
-    return json.dumps({"seed": config["seed"], "training": {k: training[k] for k in keys}},
-                      sort_keys=True)
+    # The data's settings go into the model file, for topgrasp predict.
+    data = {key: config[key] for key in DATA_SETTINGS}
+    return json.dumps({"seed": config["seed"], **data,
+                       "training": {k: training[k] for k in keys}}, sort_keys=True)
 
 
 TRAINING_METRICS = expand(

@@ -29,7 +29,7 @@ properties:
         description: How many objects to pick (by seed) from pybullet_data/random_urdfs.
       named:
         type: array
-        items: {type: string}
+        items: {type: string, description: A name from topgrasp.sources.NAMED_OBJECTS.}
         default: [duck, teddy, bunny, mug, torus, soccerball]
         description: pybullet_data's named objects (see topgrasp.sources.NAMED_OBJECTS).
       bottles:
@@ -45,10 +45,10 @@ properties:
       Largest extent in metres [min, max] of each group; objects are scaled into their group's
       range (bottles by height).
     properties:
-      bottles: {$ref: "#/$defs/range", default: [0.15, 0.30]}
-      small: {$ref: "#/$defs/range", default: [0.04, 0.08]}
-      medium: {$ref: "#/$defs/range", default: [0.08, 0.15]}
-      large: {$ref: "#/$defs/range", default: [0.15, 0.30]}
+      bottles: {$ref: "#/$defs/range", default: [0.15, 0.30], description: Height of the bottles.}
+      small: {$ref: "#/$defs/range", default: [0.04, 0.08], description: Largest extent of small objects.}
+      medium: {$ref: "#/$defs/range", default: [0.08, 0.15], description: Largest extent of medium objects.}
+      large: {$ref: "#/$defs/range", default: [0.15, 0.30], description: Largest extent of large objects.}
   mesh:
     type: object
     additionalProperties: false
@@ -84,12 +84,12 @@ properties:
     default: {}
     description: Pinhole depth camera (default like a 640x480 structured-light sensor).
     properties:
-      width: {type: integer, minimum: 1, default: 640}
-      height: {type: integer, minimum: 1, default: 480}
-      fx: {type: number, exclusiveMinimum: 0, default: 525.0}
-      fy: {type: number, exclusiveMinimum: 0, default: 525.0}
-      cx: {type: number, default: 319.5}
-      cy: {type: number, default: 239.5}
+      width: {type: integer, minimum: 1, default: 640, description: Image width in pixels.}
+      height: {type: integer, minimum: 1, default: 480, description: Image height in pixels.}
+      fx: {type: number, exclusiveMinimum: 0, default: 525.0, description: Focal length (pixels) along x.}
+      fy: {type: number, exclusiveMinimum: 0, default: 525.0, description: Focal length (pixels) along y.}
+      cx: {type: number, default: 319.5, description: Principal point x (pixels).}
+      cy: {type: number, default: 239.5, description: Principal point y (pixels).}
   noise:
     type: object
     additionalProperties: false
@@ -148,16 +148,16 @@ properties:
     description: Grasp trials in pybullet (docs/simulation.md).
     properties:
       trials: {type: integer, minimum: 1, default: 5,
-               description: K trials per grasp; the first unperturbed, p = successes / valid trials.}
+               description: "K trials per grasp, the first unperturbed; p = successes / valid trials."}
       timestep: {type: number, exclusiveMinimum: 0, default: 0.004166666666666667,
-                 description: Physics step (s), 1/240.}
+                 description: "Physics step (s): 1/240."}
       solver_iterations: {type: integer, minimum: 1, default: 100,
                           description: "Bullet solver iterations; labels stop changing near 100 (bullet's default is 50)."}
       position_noise: {type: number, minimum: 0, default: 0.005,
                        description: Std (m) of each axis of the grasp position perturbation.}
       angle_noise_deg: {type: number, minimum: 0, default: 5.0,
                         description: Std (degrees) of each axis of the rotation perturbation.}
-      friction_scale: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2,
+      friction_scale: {type: array, items: {type: number, exclusiveMinimum: 0, description: "[low, high]"}, minItems: 2,
                        maxItems: 2, default: [0.7, 1.3],
                        description: "Uniform range of the factor on the object's friction in perturbed trials."}
       pregrasp_clearance: {type: number, minimum: 0, default: 0.01,
@@ -243,7 +243,7 @@ properties:
     properties:
       seeds:
         type: array
-        items: {type: integer, minimum: 0}
+        items: {type: integer, minimum: 0, description: A training seed.}
         minItems: 1
         default: [0]
         description: Every (method, group, stand-off) is trained once per seed; tables show mean and spread.
@@ -251,42 +251,43 @@ properties:
                description: "auto: CUDA when a GPU is present, else CPU."}
       threads: {type: integer, minimum: 1, default: 1, description: Threads per training job.}
       cv_folds: {type: integer, minimum: 2, default: 3,
-                 description: Folds (by object, training objects only) for choosing the threshold tau.}
+                 description: "Folds (by object, training objects only) for choosing the threshold tau."}
       cnn:
         type: object
         additionalProperties: false
         default: {}
         description: "The paper's CNN: one convolution, one pooling, three fully connected layers."
         properties:
-          conv_channels: {type: integer, minimum: 1, default: 16}
-          kernel: {type: integer, minimum: 1, default: 5}
-          pool: {type: integer, minimum: 1, default: 2}
+          conv_channels: {type: integer, minimum: 1, default: 16, description: Filters of the convolution.}
+          kernel: {type: integer, minimum: 1, default: 5, description: Convolution kernel size (cells).}
+          pool: {type: integer, minimum: 1, default: 2, description: Max-pooling window and stride.}
           hidden:
             type: array
-            items: {type: integer, minimum: 1}
+            items: {type: integer, minimum: 1, description: Units of one hidden layer.}
             minItems: 2
             maxItems: 2
             default: [128, 64]
+            description: Units of the first two fully connected layers (the third gives the score).
       classifier:
         type: object
         additionalProperties: false
         default: {}
         description: The CNN baseline (binary cross-entropy, uniform mini-batches).
         properties:
-          steps: {type: integer, minimum: 1, default: 1500}
-          batch_size: {type: integer, minimum: 1, default: 64}
-          lr: {type: number, exclusiveMinimum: 0, default: 0.001}
-          weight_decay: {type: number, minimum: 0, default: 0.0001}
+          steps: {type: integer, minimum: 1, default: 1500, description: Optimizer (Adam) steps.}
+          batch_size: {type: integer, minimum: 1, default: 64, description: Hypotheses per mini-batch.}
+          lr: {type: number, exclusiveMinimum: 0, default: 0.001, description: Adam learning rate.}
+          weight_decay: {type: number, minimum: 0, default: 0.0001, description: Adam weight decay.}
       ranking:
         type: object
         additionalProperties: false
         default: {}
         description: The ranking CNN (Eq. 7 and the sampler of Sec. V-B).
         properties:
-          steps: {type: integer, minimum: 1, default: 1500}
+          steps: {type: integer, minimum: 1, default: 1500, description: Optimizer (Adam) steps.}
           batch_size: {type: integer, minimum: 1, default: 64, description: "n, hypotheses per mini-batch."}
-          lr: {type: number, exclusiveMinimum: 0, default: 0.001}
-          weight_decay: {type: number, minimum: 0, default: 0.0001}
+          lr: {type: number, exclusiveMinimum: 0, default: 0.001, description: Adam learning rate.}
+          weight_decay: {type: number, minimum: 0, default: 0.0001, description: Adam weight decay.}
           offset: {type: number, default: 5.0, description: "o of Eq. 8: base weight of staleness, exp(-o)."}
           rate: {type: number, exclusiveMinimum: 0, default: 50.0,
                  description: "b of Eq. 8: staleness grows as exp((c - u) / b)."}
@@ -298,10 +299,12 @@ properties:
         default: {}
         description: The random decision forest baseline on random probes of each channel.
         properties:
-          trees: {type: integer, minimum: 1, default: 100}
+          trees: {type: integer, minimum: 1, default: 100, description: Trees of the forest.}
           probes: {type: integer, minimum: 1, default: 100, description: Random cells per channel.}
-          max_depth: {type: ["integer", "null"], minimum: 1, default: null}
-          min_samples_leaf: {type: integer, minimum: 1, default: 2}
+          max_depth: {type: ["integer", "null"], minimum: 1, default: null,
+                      description: "Depth limit of each tree; null: none."}
+          min_samples_leaf: {type: integer, minimum: 1, default: 2,
+                             description: Fewest training hypotheses in a leaf.}
 $defs:
   range:
     type: array

@@ -1,0 +1,163 @@
+"""`topgrasp predict`: the top grasp for a segmented point cloud, chosen by a trained model.
+
+Reads one object's cloud (PLY or PCD, metres, any frame) and the camera position it was seen
+from, and does what the pipeline does for one view: a depth image (the cloud projected into
+the pipeline's camera looking from the viewpoint at the cloud's centroid, or at --target),
+contact points spread over the cloud by farthest-point thinning, normals estimated from the
+cloud and oriented toward the camera, every roll of each, templates extracted exactly as in
+training (the model file carries those settings), the same angle limit as the hypothesis sets.
+The model scores every hypothesis; the best one is printed as JSON, with whether its score
+passes the model's threshold τ (the prediction that it succeeds)."""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from topgrasp import model_file
+from topgrasp.geometry import look_at
+from topgrasp.grasps import farthest_points, grasp_table
+from topgrasp.templates import object_templates, project
+
+CLOUD_SUFFIXES = (".ply", ".pcd")
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--model", required=True, help="a model file from results/models/")
+    parser.add_argument("--cloud", required=True, help="segmented object cloud, PLY or PCD")
+    parser.add_argument("--viewpoint", type=float, nargs=3, required=True,
+                        metavar=("X", "Y", "Z"), help="camera position in the cloud's frame")
+    parser.add_argument("--target", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                        help="where the camera looks (default: the cloud's centroid)")
+    parser.add_argument("--contact-points", type=int,
+                        help="contact points to try (default: as many as in training)")
+    parser.add_argument("--image", help="draw the cloud and the chosen grasp to this PNG")
+
+
+def read_cloud(path) -> np.ndarray:
+    """The finite points (P,3) of a PLY or PCD cloud; ValueError naming the file otherwise."""
+    import open3d as o3d
+
+    path = Path(path)
+    if path.suffix.lower() not in CLOUD_SUFFIXES:
+        raise ValueError(f"{path}: a cloud must be a .ply or .pcd file")
+    if not path.is_file():
+        raise ValueError(f"{path}: no such file")
+    points = np.asarray(o3d.io.read_point_cloud(str(path)).points)
+    points = points[np.isfinite(points).all(axis=1)]
+    if len(points) == 0:
+        raise ValueError(f"{path}: holds no (finite) points")
+    return points
+
+
+def depth_image(points, pose, intrinsics, height: int, width: int) -> np.ndarray:
+    """The nearest point's depth in each pixel (0: no point), as the pipeline's camera sees it."""
+    z, row, col, inside = project(points, pose, intrinsics, (height, width))
+    depth = np.full(height * width, np.inf, np.float32)
+    np.minimum.at(depth, row[inside] * width + col[inside], z[inside].astype(np.float32))
+    depth[np.isinf(depth)] = 0.0
+    return depth.reshape(height, width)
+
+
+def hypotheses(points, pose, settings: dict, contact_points: int | None = None):
+    """(grasps table, views dict) for the cloud seen from `pose`, as the pipeline makes them."""
+    from topgrasp.views import estimate_normals, intrinsics
+
+    camera, views, grasps = settings["camera"], settings["views"], settings["grasps"]
+    normals = estimate_normals(points, pose[:3, 3], views["normal_radius"],
+                               views["normal_max_nn"])
+    chosen = farthest_points(points, contact_points or grasps["contact_points"])
+    table = grasp_table(points[chosen], normals[chosen], grasps)
+    K = intrinsics(camera)
+    view = {"camera_poses": pose[None], "intrinsics": K,
+            "depth": depth_image(points, pose, K, camera["height"], camera["width"])[None],
+            "points": points.astype(np.float32), "view_offsets": np.array([0, len(points)])}
+    return table, view
+
+
+def scores(model, templates: np.ndarray) -> np.ndarray:
+    if hasattr(model, "state_dict"):
+        from topgrasp.ranking import predict
+
+        return predict(model, templates, "cpu")
+    return model.score(templates)
+
+
+def top_grasp(model, info: dict, points: np.ndarray, pose: np.ndarray,
+              contact_points: int | None = None) -> dict:
+    """The best-scoring hypothesis of the cloud seen from `pose`, as a JSON-ready dict."""
+    settings = info["settings"]
+    grasps, view = hypotheses(points, pose, settings, contact_points)
+    templates, index = object_templates("cloud", view, grasps, settings["templates"])
+    keep = index["angle"].to_numpy(float) <= np.deg2rad(settings["sets"]["max_angle_deg"])
+    if not keep.any():
+        raise ValueError("no grasp hypothesis of this cloud yields a template: is the cloud "
+                         "one object, in metres, seen from the given viewpoint?")
+    templates, index = templates[keep], index[keep].reset_index(drop=True)
+    score = scores(model, templates)
+    best = int(np.argmax(score))
+    grasp_id = int(index.loc[best, f"grasp_id_{info['standoff']}"])
+    row = grasps.set_index("grasp_id").loc[grasp_id]
+
+    def xyz(prefix, axes="xyz"):
+        return [float(row[f"{prefix}_{axis}"]) for axis in axes]
+
+    return {
+        "method": info["method"], "group": info["group"], "standoff": info["standoff"],
+        "score": float(score[best]), "tau": info["tau"],
+        "predicted_success": bool(score[best] >= info["tau"]),
+        "hypotheses": len(score),
+        "grasp": {"position": xyz("pos"), "quaternion_xyzw": xyz("quat", "xyzw"),
+                  "contact": xyz("contact"), "normal": xyz("normal"),
+                  "approach": [-v for v in xyz("normal")], "roll": float(row["roll"]),
+                  "standoff": float(row["standoff"])},
+    }
+
+
+def draw(path, points: np.ndarray, result: dict, eye) -> None:
+    """The cloud, the camera direction and the chosen grasp: approach and closing axis."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from topgrasp.geometry import hand_rotation
+
+    grasp = result["grasp"]
+    contact, approach = np.array(grasp["contact"]), np.array(grasp["approach"])
+    closing = hand_rotation(approach[None], np.array([grasp["roll"]]))[0][:, 0]
+    shown = points[np.random.default_rng(0).permutation(len(points))[:4000]]
+    figure = plt.figure(figsize=(6, 6))
+    ax = figure.add_subplot(projection="3d")
+    ax.scatter(*shown.T, s=1, c=shown[:, 2], cmap="viridis", alpha=0.5)
+    reach = 0.5 * float(np.ptp(points, axis=0).max())
+    start = contact - reach * approach
+    ax.plot(*np.stack([start, contact]).T, color="red", linewidth=3, label="approach")
+    jaw = np.stack([contact - 0.04 * closing, contact + 0.04 * closing])
+    ax.plot(*jaw.T, color="black", linewidth=3, label="closing axis (8.5 cm jaw)")
+    to_eye = np.asarray(eye) - points.mean(axis=0)
+    ax.quiver(*points.mean(axis=0), *(reach * to_eye / np.linalg.norm(to_eye)), color="gray",
+              label="toward the camera")
+    verdict = "predicted success" if result["predicted_success"] else "predicted failure"
+    ax.set_title(f"{result['method']}: score {result['score']:.3f}, τ {result['tau']:.3f} "
+                 f"({verdict})", fontsize=9)
+    ax.legend(loc="lower left", fontsize=8)
+    ax.set_box_aspect(np.ptp(np.vstack([shown, start]), axis=0) + 1e-6)
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def run(args) -> None:
+    try:
+        model, info = model_file.load(args.model)
+        points = read_cloud(args.cloud)
+        target = points.mean(axis=0) if args.target is None else np.array(args.target)
+        pose = look_at(np.array(args.viewpoint), target)[0]
+        result = top_grasp(model, info, points, pose, args.contact_points)
+    except ValueError as error:  # ModelFileError too: a clear message, no traceback
+        sys.exit(f"topgrasp predict: {error}")
+    if args.image:
+        draw(args.image, points, result, args.viewpoint)
+    print(json.dumps(result, indent=2))

@@ -1,0 +1,35 @@
+"""The config schema documents every key, and docs/configuration.md is generated from it."""
+
+from pathlib import Path
+
+import pytest
+
+from topgrasp.config import load_config_file, reference_markdown, schema_keys
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_every_key_has_a_description_and_a_default():
+    keys = list(schema_keys())
+    assert len(keys) > 100
+    for key, node in keys:
+        assert node.get("description", "").strip(), f"{key} has no description"
+        assert "default" in node, f"{key} has no default"
+        unknown = set(node) - {"type", "default", "description", "minimum", "maximum",
+                               "exclusiveMinimum", "exclusiveMaximum", "properties",
+                               "additionalProperties", "items", "minItems", "maxItems",
+                               "enum", "minLength", "$ref"}
+        assert not unknown, f"{key}: {unknown} (a comma in an unquoted description?)"
+
+
+def test_configuration_reference_is_in_step_with_the_schema():
+    documented = (ROOT / "docs" / "configuration.md").read_text()
+    assert documented == reference_markdown(), (
+        "docs/configuration.md is stale: python -m topgrasp.config --markdown "
+        "> docs/configuration.md")
+
+
+@pytest.mark.parametrize("name", ["config.yaml", "smoke.yaml", "paper.yaml"])
+def test_shipped_configs_are_valid(name):
+    config = load_config_file(ROOT / "config" / name)
+    assert config["labels"]["threshold"] == 0.9

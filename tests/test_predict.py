@@ -1,0 +1,117 @@
+"""`topgrasp predict` on a cloud the pipeline rendered, with the models the smoke run trained;
+model files are read without pickle."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import open3d as o3d
+import pandas as pd
+import pytest
+import torch
+
+from topgrasp import model_file
+from topgrasp.geometry import look_at
+from topgrasp.predict import depth_image, read_cloud, top_grasp
+
+MODEL = "models/{method}/{group}_standoff0_seed0.model"
+
+
+@pytest.fixture(scope="module")
+def scene(smoke_runs, tmp_path_factory):
+    """A test object's first view from the smoke run as a PLY cloud, with its group."""
+    results = smoke_runs[0] / "results"
+    split = pd.read_csv(results / "dataset" / "split.csv")
+    catalog = pd.read_csv(results / "catalog.csv").set_index("object")
+    def trained(group):
+        return all((results / MODEL.format(method=m, group=group)).stat().st_size > 0
+                   for m in ("ranking", "cnn", "forest"))
+
+    test = next(row for row in split[split["split"] == "test"].itertuples() if trained(row.group))
+    test = {"object": test.object, "group": test.group}
+    with np.load(results / "views" / f"{test['object']}.npz") as views:
+        points = views["points"][views["view_offsets"][0]:views["view_offsets"][1]]
+        pose, depth = views["camera_poses"][0], views["depth"][0]
+    cloud = tmp_path_factory.mktemp("cloud") / "object.ply"
+    o3d.io.write_point_cloud(str(cloud), o3d.geometry.PointCloud(
+        o3d.utility.Vector3dVector(points.astype(np.float64))))
+    assert catalog.loc[test["object"], "group"] == test["group"]
+    return {"results": results, "group": test["group"], "cloud": cloud, "pose": pose,
+            "depth": depth, "points": points}
+
+
+@pytest.mark.slow
+def test_the_cloud_projects_back_onto_the_depth_image_it_came_from(scene, config):
+    from topgrasp.views import intrinsics
+
+    camera = config["camera"]
+    points = read_cloud(scene["cloud"])
+    depth = depth_image(points, scene["pose"], intrinsics(camera), camera["height"],
+                        camera["width"])
+    np.testing.assert_allclose(depth, scene["depth"], atol=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["ranking", "cnn", "forest"])
+def test_each_model_picks_one_of_the_clouds_hypotheses(scene, method):
+    model, info = model_file.load(scene["results"] / MODEL.format(method=method,
+                                                                  group=scene["group"]))
+    assert info["method"] == method and info["standoff"] == 0
+    points = read_cloud(scene["cloud"])
+    result = top_grasp(model, info, points, scene["pose"])
+    grasp = result["grasp"]
+    distance = np.linalg.norm(points - np.array(grasp["contact"]), axis=1).min()
+    assert distance < 1e-6  # a contact point on the cloud
+    assert np.linalg.norm(grasp["quaternion_xyzw"]) == pytest.approx(1.0)
+    assert np.dot(grasp["approach"], scene["pose"][:3, 2]) > 0  # away from the camera
+    assert result["hypotheses"] > 0 and np.isfinite(result["score"])
+    assert result["predicted_success"] == (result["score"] >= info["tau"])
+
+
+@pytest.mark.slow
+def test_cli_prints_the_top_grasp_and_draws_it(scene, tmp_path):
+    model = scene["results"] / MODEL.format(method="ranking", group=scene["group"])
+    image = tmp_path / "grasp.png"
+    eye = scene["pose"][:3, 3]
+    out = subprocess.run([sys.executable, "-m", "topgrasp.cli", "predict", "--model",
+                          str(model), "--cloud", str(scene["cloud"]), "--viewpoint",
+                          *map(str, eye), "--target", "0", "0", "0", "--image", str(image)],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout)
+    np.testing.assert_allclose(look_at(eye, np.zeros(3))[0], scene["pose"], atol=1e-12)
+    model_, info = model_file.load(model)
+    expected = top_grasp(model_, info, read_cloud(scene["cloud"]), scene["pose"])
+    assert result == expected
+    assert image.stat().st_size > 10_000
+
+
+class Payload:
+    def __reduce__(self):
+        return (open, ("PWNED", "w"))
+
+
+def test_a_pickle_posing_as_a_model_is_refused_without_running(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    bad = tmp_path / "bad.model"
+    torch.save({"format": model_file.CNN_FORMAT, "state_dict": Payload()}, bad)
+    with pytest.raises(model_file.ModelFileError, match="not a topgrasp model file"):
+        model_file.load(bad)
+    assert not (tmp_path / "PWNED").exists()
+    empty = tmp_path / "empty.model"
+    empty.write_bytes(b"")
+    with pytest.raises(model_file.ModelFileError, match="no training data"):
+        model_file.load(empty)
+
+
+def test_bad_clouds_are_named(tmp_path):
+    with pytest.raises(ValueError, match="must be a .ply or .pcd"):
+        read_cloud(tmp_path / "cloud.xyz")
+    nan = tmp_path / "nan.ply"
+    nan.write_text("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                   "property float y\nproperty float z\nend_header\nnan nan nan\n")
+    with pytest.raises(ValueError, match="nan.ply: holds no"):
+        read_cloud(nan)
+    with pytest.raises(ValueError, match="no such file"):
+        read_cloud(tmp_path / "missing.pcd")

@@ -14,6 +14,14 @@ configfile: os.path.join(workflow.basedir, "config", "config.yaml")
 validate(config, os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml"))
 
 
+report: "workflow/report/workflow.rst"
+
+
+# Jobs need PATH to find `topgrasp` (common.smk puts this Python's bin folder first).
+envvars:
+    "PATH",
+
+
 wildcard_constraints:
     object="[A-Za-z0-9_-]+",
     method="forest|cnn|ranking",

@@ -66,14 +66,23 @@ def tiny_depth(pose, proj):
     return np.where(d < 1.0 - 1e-6, z, 0.0)
 
 
-def per_view_ms(render, poses, repeats):
-    """Best-of-repeats mean milliseconds per view, and the last pass's images."""
-    best = np.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        images = [render(pose) for pose in poses]
-        best = min(best, (time.perf_counter() - start) / len(poses))
-    return 1000 * best, np.array(images)
+def per_view_ms(renderers: dict, poses, repeats):
+    """Mean milliseconds per view of each renderer, best of `repeats`, and each one's images.
+
+    The renderers take turns view by view, so a slow spell of a noisy machine hits them all
+    alike and their ratios hold."""
+    totals = {name: np.full(repeats, 0.0) for name in renderers}
+    images = {name: [] for name in renderers}
+    for k in range(repeats):
+        for pose in poses:
+            for name, render in renderers.items():
+                start = time.perf_counter()
+                image = render(pose)
+                totals[name][k] += time.perf_counter() - start
+                if k == repeats - 1:
+                    images[name].append(image)
+    return ({name: 1000 * t.min() / len(poses) for name, t in totals.items()},
+            {name: np.array(i) for name, i in images.items()})
 
 
 def main():
@@ -93,34 +102,36 @@ def main():
     scene = views.make_scene(mesh)
     proj = projection_matrix(K, W, H, NEAR, FAR)
 
-    def cast(bounds, nthreads=0):
-        return lambda pose: views.render_depth(scene, pose, K, W, H, bounds, nthreads)[0]
+    hull, box = mesh.convex_hull.vertices, views.box_corners(mesh.bounds)
 
+    def cast(points, nthreads=0):
+        return lambda pose: views.render_depth(scene, pose, K, W, H, points, nthreads)[0]
+
+    tiny = "pybullet TinyRenderer (DIRECT)"
+    renderers = {
+        tiny: lambda pose: tiny_depth(pose, proj),
+        "open3d cast, full frame": cast(None),
+        "open3d cast, bounding box window": cast(box),
+        "open3d cast, hull window (the pipeline's)": cast(hull),
+        "open3d cast, hull window, 1 thread": cast(hull, 1),
+    }
+    ms, images = per_view_ms(renderers, poses, args.repeats)
     noise_free = load_config({"views": {"count": args.views, "radius": 0.6}})
     stage_ms = []
     for _ in range(args.repeats):
         start = time.perf_counter()
         views.render_views(mesh, noise_free, np.random.default_rng(0))
         stage_ms.append(1000 * (time.perf_counter() - start) / args.views)
-
-    tiny_ms, tiny = per_view_ms(lambda pose: tiny_depth(pose, proj), poses, args.repeats)
-    rows = [
-        ("pybullet TinyRenderer (DIRECT)", tiny_ms),
-        ("open3d cast, full frame", per_view_ms(cast(None), poses, args.repeats)[0]),
-        ("open3d cast, full frame, 1 thread", per_view_ms(cast(None, 1), poses, args.repeats)[0]),
-        ("open3d cast, bounding box", per_view_ms(cast(mesh.bounds), poses, args.repeats)[0]),
-        ("open3d cast, bounding box, 1 thread",
-         per_view_ms(cast(mesh.bounds, 1), poses, args.repeats)[0]),
-        ("render_views (bbox cast + noise + normals)", min(stage_ms)),
-    ]
-    _, o3d_depth = per_view_ms(cast(mesh.bounds), poses, 1)
+    ms["render_views (hull cast + noise + normals)"] = min(stage_ms)
     p.disconnect()
 
     print(f"duck {mesh.extents.round(3)} m, {len(mesh.faces)} triangles, {args.views} views at "
-          f"0.6 m, {W}x{H}, best of {args.repeats}")
-    for name, ms in rows:
-        print(f"  {name:44s} {ms:8.2f} ms/view   speed-up vs TinyRenderer {tiny_ms / ms:6.1f}x")
-
+          f"0.6 m, {W}x{H}, best of {args.repeats}, renderers taking turns view by view")
+    for name, value in ms.items():
+        print(f"  {name:44s} {value:8.2f} ms/view   speed-up vs TinyRenderer "
+              f"{ms[tiny] / value:6.1f}x")
+    print("  (target: the pipeline's cast >= 10x TinyRenderer)")
+    tiny, o3d_depth = images[tiny], images["open3d cast, hull window (the pipeline's)"]
     both = (tiny > 0) & (o3d_depth > 0)
     either = (tiny > 0) | (o3d_depth > 0)
     diff = np.abs(tiny - o3d_depth)[both]

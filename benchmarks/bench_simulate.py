@@ -99,6 +99,29 @@ def time_in_steps(sim: GraspSimulator, poses: list) -> float:
     return inside[0] / elapsed
 
 
+CAREFUL = {"timestep": 1 / 960, "solver_iterations": 300, "check_interval": 1}
+
+
+def label_agreement(urdf, poses: list, results: list, config: dict, trials: int) -> dict:
+    """Rerun `poses` with the CAREFUL setting; agreement with `results` (the default's)."""
+    careful = load_config({**config, "simulation": {**config["simulation"], **CAREFUL}})
+    with GraspSimulator(urdf, careful) as sim:
+        slow, elapsed = run_trials(sim, poses)
+    fast_success = np.array([r[0] == "success" for r in results]).reshape(-1, trials)
+    slow_success = np.array([r[0] == "success" for r in slow]).reshape(-1, trials)
+    # Collisions are decided before any physics step; the rest tests the dynamics.
+    stepped = np.array([r[0] != "collision" or q[0] != "collision"
+                        for r, q in zip(results, slow, strict=True)]).reshape(-1, trials)
+    threshold = config["labels"]["threshold"]
+    return {"trials": np.mean(fast_success == slow_success),
+            "stepped": np.mean((fast_success == slow_success)[stepped]),
+            "n_stepped": int(stepped.sum()),
+            "labels": np.mean((fast_success.mean(1) > threshold)
+                              == (slow_success.mean(1) > threshold)),
+            "p_difference": np.abs(fast_success.mean(1) - slow_success.mean(1)).mean(),
+            "slowdown": elapsed, "careful_steps": np.mean([r[1] for r in slow])}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--grasps", type=int, default=50)
@@ -122,6 +145,8 @@ def main() -> None:
                 raise SystemExit("no unperturbed grasp succeeded: no held scene to time")
             steps_per_second = held_step_rate(sim, held)
             share = time_in_steps(sim, poses)
+            full_length = sim.close_steps + len(sim.lift_profile)
+        agreement = label_agreement(urdf, poses, results, config, args.trials)
 
     outcomes = [r[0] for r in results]
     steps = np.array([r[1] for r in results])
@@ -131,7 +156,8 @@ def main() -> None:
     print(f"scene: duck {SIZE * 100:.0f} cm, {args.grasps} grasps x {args.trials} trials = "
           f"{len(results)} trials in {elapsed:.2f} s")
     print(f"trials per second        {trials_per_second:10.1f}")
-    print(f"physics steps per trial  {steps_per_trial:10.1f}")
+    print(f"physics steps per trial  {steps_per_trial:10.1f}   (a trial run to its end: "
+          f"{full_length}; stopped once decided: {steps_per_trial / full_length:.0%} of it)")
     print(f"raw steps per second     {steps_per_second:10.0f}   (held scene, "
           f"{len(held)} grasps)")
     print(f"effective steps / s      {steps.sum() / elapsed:10.0f}   (trial loop)")
@@ -145,6 +171,14 @@ def main() -> None:
         s = steps[[o == outcome for o in outcomes]]
         spread = f"{s.mean():12.1f} {s.min():5d} {s.max():5d}" if n else ""
         print(f"{outcome:12s} {n:7d} {n / len(results):7.1%} {spread}")
+    print(f"careful setting ({CAREFUL}): {agreement['slowdown'] / elapsed:.1f}x the time, "
+          f"{agreement['careful_steps']:.0f} steps per trial")
+    print(f"  trial outcomes agree   {agreement['trials']:10.1%}   (success or not)")
+    print(f"    of trials with steps {agreement['stepped']:10.1%}   "
+          f"({agreement['n_stepped']} trials that got past the approach)")
+    print(f"  labels agree           {agreement['labels']:10.1%}   (p > threshold; "
+          f"target >= 95%)")
+    print(f"  mean |p difference|    {agreement['p_difference']:10.3f}")
 
 
 if __name__ == "__main__":

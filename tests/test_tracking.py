@@ -98,6 +98,18 @@ def test_deferred_runs_are_logged_when_the_invocation_ends(invocation, tmp_path)
     assert not list(spool.glob("*.json"))
 
 
+def test_a_record_mlflow_refuses_is_kept_and_the_run_goes_on(invocation, tmp_path):
+    from mlflow.tracking import MlflowClient
+
+    with tracking.job_run("catalog", deferred=True) as run:
+        run.metrics({"/rejected": 1})  # MLflow refuses names that look like absolute paths
+    tracking.end_invocation("FINISHED")
+    client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])
+    assert client.get_run(invocation).info.status == "FINISHED"
+    spool = tmp_path / "results" / ".mlflow_spool"
+    assert len(list(spool.glob("*.failed"))) == 1 and not list(spool.glob("*.json"))
+
+
 def test_records_of_a_killed_invocation_are_logged_by_the_next(invocation, tmp_path, config):
     from mlflow.tracking import MlflowClient
 

@@ -9,6 +9,8 @@ import trimesh
 from test_preprocess import flat_mesh, nan_mesh, random_bytes, soup_mesh
 from test_workflow import snakemake
 
+from topgrasp import io
+
 GOOD = {
     "box.obj": lambda p: trimesh.creation.box(extents=[0.05, 0.03, 0.04]).export(p),
     "can.stl": lambda p: trimesh.creation.cylinder(radius=0.03, height=0.12).export(p),
@@ -26,8 +28,8 @@ REPAIRED = {
     "dense.ply": lambda p: trimesh.creation.icosphere(subdivisions=8, radius=0.05).export(p),
     "millimetres.stl": lambda p: trimesh.creation.box(extents=[50.0, 30.0, 40.0]).export(p),
 }
-GOOD_OUTPUTS = ["meshes/{}/mesh.obj", "views/{}.npz", "grasps/{}.parquet", "labels/{}.parquet",
-                "templates/{}.npz", "templates/{}.parquet"]
+GOOD_OUTPUTS = ["views/{}.npz", "grasps/{}.parquet", "labels/{}.parquet", "templates/{}.npz",
+                "templates/{}.parquet"]
 
 
 def run_on(tmp_path_factory, meshes: dict, *targets):
@@ -50,7 +52,7 @@ def user_run(tmp_path_factory):
 
 @pytest.mark.slow
 def test_good_meshes_go_through_every_stage(user_run):
-    catalog = pd.read_csv(user_run / "catalog.csv").set_index("object")
+    catalog = io.read_csv(user_run / "catalog.csv").set_index("object")
     ok = catalog.loc[["box", "can", "ring"]]
     assert (ok["status"] == "ok").all()
     assert ok.loc["box", "group"] == "small" and ok.loc["can", "group"] == "medium"
@@ -65,7 +67,7 @@ def test_good_meshes_go_through_every_stage(user_run):
 
 @pytest.mark.slow
 def test_bad_meshes_are_rejected_with_reasons_and_empty_outputs(user_run):
-    catalog = pd.read_csv(user_run / "catalog.csv").set_index("object")
+    catalog = io.read_csv(user_run / "catalog.csv").set_index("object")
     names = [name.split(".")[0] for name in REJECTED]
     assert (catalog.loc[names, "status"] == "rejected").all()
     reasons = catalog.loc[names, "reason"]
@@ -81,7 +83,7 @@ def test_bad_meshes_are_rejected_with_reasons_and_empty_outputs(user_run):
 
 @pytest.mark.slow
 def test_fixable_meshes_are_repaired_and_say_how(user_run):
-    catalog = pd.read_csv(user_run / "catalog.csv").set_index("object")
+    catalog = io.read_csv(user_run / "catalog.csv").set_index("object")
     dense, millimetres = catalog.loc["dense"], catalog.loc["millimetres"]
     assert dense["status"] == "ok" and dense["faces_in"] == 1_310_720
     assert dense["faces"] == 100_000 and "decimated from 1310720" in dense["repairs"]
@@ -93,7 +95,8 @@ def test_fixable_meshes_are_repaired_and_say_how(user_run):
 
 @pytest.mark.slow
 def test_bad_meshes_change_nothing_for_the_good_ones(user_run, tmp_path_factory):
-    targets = [path.format(name.split(".")[0]) for name in GOOD for path in GOOD_OUTPUTS]
+    names = [name.split(".")[0] for name in GOOD]
+    targets = [path.format(name) for name in names for path in GOOD_OUTPUTS]
     alone = run_on(tmp_path_factory, GOOD, *(f"results/{target}" for target in targets))
-    for target in targets:
+    for target in [*targets, *(f"meshes/{name}/mesh.obj" for name in names)]:
         assert (alone / target).read_bytes() == (user_run / target).read_bytes(), target

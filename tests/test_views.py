@@ -34,7 +34,8 @@ def head_on(distance: float) -> np.ndarray:
 
 def render(mesh, pose, k=K, width=W, height=H, bounds=True):
     scene = views.make_scene(mesh)
-    return views.render_depth(scene, pose, k, width, height, mesh.bounds if bounds else None)
+    hull = mesh.convex_hull.vertices if bounds else None
+    return views.render_depth(scene, pose, k, width, height, hull)
 
 
 def test_box_face_head_on(tmp_path):
@@ -87,7 +88,7 @@ def test_sphere_matches_analytic_intersection():
     assert np.mean((depth > 0) != (disc > 0)) < 1e-3
 
 
-def test_bounding_box_window_equals_full_frame():
+def test_hull_and_bounding_box_windows_equal_the_full_frame():
     mesh = trimesh.creation.box(extents=(0.12, 0.05, 0.08))
     mesh.apply_transform(trimesh.transformations.random_rotation_matrix(np.random.default_rng(1).random(3)))
     mesh.apply_translation([0.03, -0.02, 0.01])
@@ -97,10 +98,11 @@ def test_bounding_box_window_equals_full_frame():
     poses = np.concatenate([poses, look_at(np.array([[0.4, 0.0, 0.0]]), np.array([0, 0.22, 0]))])
     scene = views.make_scene(mesh)
     for pose in poses:
-        box = views.render_depth(scene, pose, K, W, H, mesh.bounds)
         full = views.render_depth(scene, pose, K, W, H)
-        np.testing.assert_array_equal(box[0], full[0])
-        np.testing.assert_array_equal(box[1], full[1])
+        for points in (views.box_corners(mesh.bounds), mesh.convex_hull.vertices):
+            box = views.render_depth(scene, pose, K, W, H, points)
+            np.testing.assert_array_equal(box[0], full[0])
+            np.testing.assert_array_equal(box[1], full[1])
     assert np.count_nonzero(box[0]) > 0 and np.count_nonzero(box[0][:, 0]) > 0
 
 

@@ -1,6 +1,7 @@
 """The Snakemake workflow itself: config validation at start-up, the whole DAG, a smoke run of
 config/smoke.yaml and its reproducibility. Runs real `snakemake` in temporary directories."""
 
+import importlib.util
 import re
 import subprocess
 import sys
@@ -58,6 +59,18 @@ def test_dry_run_shows_the_whole_dag(tmp_path):
     objects = 3 + 3 + 2  # smoke.yaml: random_urdfs 3, named [duck, mug, teddy], bottles 2
     for rule in ("preprocess", "render", "grasps", "simulate"):
         assert any(line.split() == [rule, str(objects)] for line in out.splitlines()), rule
+
+
+def test_rulegraph_picture_is_in_step_with_the_workflow(tmp_path):
+    spec = importlib.util.spec_from_file_location("rulegraph",
+                                                  ROOT / "workflow" / "scripts" / "rulegraph.py")
+    rulegraph = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rulegraph)
+    _, edges = rulegraph.parse(snakemake(tmp_path, "--rulegraph", "--quiet", "all").stdout)
+    drawn = (ROOT / "docs" / "rulegraph.dot").read_text().splitlines()
+    assert [f"{a} -> {b}" for a, b in edges] == drawn, (
+        "docs/rulegraph.png is stale: snakemake --rulegraph --quiet all | "
+        "python workflow/scripts/rulegraph.py docs/rulegraph.png")
 
 
 PER_OBJECT_RULES = ("preprocess", "render", "grasps", "simulate", "templates")
@@ -118,7 +131,7 @@ def test_smoke_run_logs_exactly_one_child_run_per_job(smoke_runs):
     sets = by_name["sets"]
     assert "bottles/train/data_ratio" in sets.data.metrics
     assert [a.path for a in client.list_artifacts(sets.info.run_id)] == ["stats.csv"]
-    assert len(jobs) == 12 and jobs["train"] == 3 * 4 * 2  # methods x groups x stand-offs
+    assert len(jobs) == 11 and jobs["train"] == 3 * 4 * 2  # rules; methods x groups x stand-offs
 
 
 @pytest.mark.slow
@@ -146,6 +159,18 @@ def test_smoke_run_writes_table5_and_fig6(smoke_runs):
     assert list(table.index) == ["data ratio", "Forest", "CNN", "OURS"]
     assert list(table.columns) == ["Bottles", "Small", "Medium", "Large"]
     assert table.loc["data ratio"].ne("n/a").all()  # every group has test objects
+
+
+@pytest.mark.slow
+def test_snakemake_report_holds_the_results_with_captions(smoke_runs):
+    snakemake(smoke_runs[0], "--report", "results/report.html")
+    html = (smoke_runs[0] / "results" / "report.html").read_text()
+    for name in ("table5.png", "table5_standoff1.png", "fig6.png", "stats.csv",
+                 "templates_duck.png"):
+        assert name in html, name
+    for caption in ("The paper's Table 5 for this run", "The paper's Fig. 6",
+                    "Dataset statistics per group and split", "A few local shape templates"):
+        assert caption in html, caption
 
 
 def jobs_to_run(workdir, **overrides) -> Counter:

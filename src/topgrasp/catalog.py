@@ -23,7 +23,8 @@ def run(args) -> None:
         io.write_csv(args.out, table)
         counts = table.groupby(["group", "status"]).size()
         if job:
-            job.metrics({f"{group}/{status}": n for (group, status), n in counts.items()})
+            job.metrics({f"{group or 'ungrouped'}/{status}": n
+                         for (group, status), n in counts.items()})
             job.artifact(args.out)
     print(counts.to_string())
     for row in table[table["status"] == "rejected"].itertuples():

@@ -125,7 +125,7 @@ def write_labels(args) -> dict:
 
 
 def write_split(args) -> dict:
-    catalog = pd.read_csv(args.catalog)
+    catalog = io.read_csv(args.catalog)
     catalog = catalog[catalog["status"] == "ok"]
     labels = pd.read_parquet(args.labels)
     positive = labels.groupby("object")["y"].max() > 0
@@ -141,7 +141,7 @@ def write_split(args) -> dict:
 def write_sets(args) -> None:
     settings = args.config["sets"]
     labels = pd.read_parquet(args.labels)
-    split = pd.read_csv(args.split).set_index("object")
+    split = io.read_csv(args.split).set_index("object")
     out = Path(args.out_dir)
     rows = []
     for group in GROUPS:

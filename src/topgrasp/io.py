@@ -49,6 +49,12 @@ def write_parquet(path, df: pd.DataFrame) -> None:
     _write(path, lambda t: df.to_parquet(t, index=False, engine="pyarrow", compression="zstd"))
 
 
+def read_csv(path) -> pd.DataFrame:
+    """A CSV this package wrote. Only empty fields are missing: an object named "nan", "NA"
+    or "null" (a user's nan.obj) stays a name."""
+    return pd.read_csv(path, keep_default_na=False, na_values=[""])
+
+
 def write_csv(path, df: pd.DataFrame) -> None:
     _write(path, lambda t: df.to_csv(t, index=False))
 

@@ -22,12 +22,14 @@ Conventions used throughout:
 - Margins t+ and t- are constants in the gradient (the paper fixes the other side's maximum).
 """
 
+import sys
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 import torch.nn.functional as nnf
+from tqdm import tqdm
 
 from topgrasp.models import pick_device
 
@@ -341,6 +343,11 @@ def _report(log: Callable | None, log_every: int, step: int, history: dict) -> N
         log(step, {key: values[-1] for key, values in history.items()})
 
 
+def _steps(steps: int, name: str):
+    """Steps 1..steps, with a progress bar in the job's log (stderr), at most every 10 s."""
+    return tqdm(range(1, steps + 1), desc=name, unit="step", file=sys.stderr, mininterval=10)
+
+
 def train_classifier(model: torch.nn.Module, x, y, steps: int, batch_size: int = 64,
                      lr: float = 1e-3, weight_decay: float = 1e-4, seed: int = 0,
                      device="cpu", log: Callable | None = None, log_every: int = 10) -> dict:
@@ -352,7 +359,7 @@ def train_classifier(model: torch.nn.Module, x, y, steps: int, batch_size: int =
     target = torch.as_tensor((np.asarray(y) + 1) / 2, dtype=torch.float32)
     n, queue = len(target), np.array([], dtype=np.int64)
     history = {"loss": []}
-    for step in range(1, steps + 1):
+    for step in _steps(steps, "cnn"):
         if len(queue) < min(batch_size, n):
             queue = np.concatenate([queue, rng.permutation(n)])
         idx, queue = np.sort(queue[:batch_size]), queue[batch_size:]
@@ -412,7 +419,7 @@ def train_ranking(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: 
         raise ValueError(f"unknown sampler {sampler!r}: paper, dense or naive")
     set_id, y = np.asarray(set_id), np.asarray(y)
 
-    for step in range(1, steps + 1):
+    for step in _steps(steps, f"ranking ({sampler})"):
         optimizer.zero_grad()
         if sampler == "dense":
             loss = _dense_eq6_backward(model, x, set_id, y, device)

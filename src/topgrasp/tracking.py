@@ -18,6 +18,7 @@ import json
 import os
 import random
 import subprocess
+import sys
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -110,14 +111,26 @@ def end_invocation(status: str) -> None:
 def flush_spool(client, spool: Path) -> int:
     """Log every deferred run record in `spool` as a child run; returns how many. A record is
     deleted once its run is logged, so a flush cut short logs the rest next time."""
-    from mlflow.entities import Metric, Param
-
     records = sorted(spool.glob("*.json")) if spool.is_dir() else []
     for path in records:
-        record = json.loads(path.read_text())
-        run = retry_locked(client.create_run, record["experiment_id"], record["start_time"],
-                           record["tags"], record["name"])
-        run_id = run.info.run_id
+        try:
+            _log_record(client, json.loads(path.read_text()))
+        except Exception as error:  # one bad record must not fail the user's run
+            print(f"topgrasp: could not log the MLflow run of {path.name} ({error}); "
+                  f"kept as {path.with_suffix('.failed').name}", file=sys.stderr)
+            path.rename(path.with_suffix(".failed"))
+            continue
+        path.unlink()
+    return len(records)
+
+
+def _log_record(client, record: dict) -> None:
+    from mlflow.entities import Metric, Param
+
+    run = retry_locked(client.create_run, record["experiment_id"], record["start_time"],
+                       record["tags"], record["name"])
+    run_id, status = run.info.run_id, "FAILED"
+    try:
         retry_locked(client.log_batch, run_id,
                      metrics=[Metric(k, v, record["end_time"], 0)
                               for k, v in record["metrics"].items()],
@@ -125,9 +138,9 @@ def flush_spool(client, spool: Path) -> int:
         for artifact in record["artifacts"]:
             if Path(artifact).exists():  # a later job may have replaced it
                 retry_locked(client.log_artifact, run_id, artifact)
-        retry_locked(client.set_terminated, run_id, record["status"], record["end_time"])
-        path.unlink()
-    return len(records)
+        status = record["status"]
+    finally:
+        retry_locked(client.set_terminated, run_id, status, record["end_time"])
 
 
 class JobRun:

@@ -44,31 +44,37 @@ def make_scene(mesh: trimesh.Trimesh) -> o3d.t.geometry.RaycastingScene:
 _CORNERS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
 
 
-def pixel_window(bounds, pose, K, width, height):
-    """Row and column ranges (r0, r1, c0, c1), inclusive, of the pixels whose rays can hit the
-    box `bounds` (2,3: min, max corner, object frame); None when a corner is not in front of the
-    camera (then any pixel may hit), an empty range when the box is out of view."""
-    corners = np.asarray(bounds, dtype=float)[_CORNERS, [0, 1, 2]]
-    cam = (corners - pose[:3, 3]) @ pose[:3, :3]  # R^T (p - t) for each corner
+def box_corners(bounds) -> np.ndarray:
+    """The 8 corners (8,3) of the box `bounds` (2,3: min, max corner)."""
+    return np.asarray(bounds, dtype=float)[_CORNERS, [0, 1, 2]]
+
+
+def pixel_window(points, pose, K, width, height):
+    """Row and column ranges (r0, r1, c0, c1), inclusive, of the pixels whose rays can hit
+    the convex hull of `points` (M,3, object frame: e.g. the mesh's hull vertices, or the
+    corners of its bounding box); None when a point is not in front of the camera (then any
+    pixel may hit), an empty range when the hull is out of view."""
+    cam = (np.asarray(points, dtype=float) - pose[:3, 3]) @ pose[:3, :3]  # R^T (p - t)
     if cam[:, 2].min() <= 1e-6:
         return None
     uv = (cam[:, :2] / cam[:, 2:]) @ K[:2, :2].T + K[:2, 2]
-    # A pixel's ray hits the box only if its centre lies inside the convex hull of the projected
-    # corners; one pixel of margin absorbs rounding.
+    # A pixel's ray hits the hull only if its centre lies inside the convex hull of the
+    # projected points; one pixel of margin absorbs rounding.
     (c0, r0), (c1, r1) = np.floor(uv.min(0)) - 1, np.ceil(uv.max(0)) + 1
     return max(int(r0), 0), min(int(r1), height - 1), max(int(c0), 0), min(int(c1), width - 1)
 
 
-def render_depth(scene, pose, K, width, height, bounds=None, nthreads=0):
+def render_depth(scene, pose, K, width, height, hull=None, nthreads=0):
     """Noise-free depth along the optical axis (H,W float32, 0 = miss) and the cosine of the
     incidence angle between the hit triangle's normal and the ray (H,W float32, 0 = miss).
 
-    With `bounds` (2,3 box in the object frame, e.g. mesh.bounds) only the pixels inside the
-    box's projection are cast; the rest of the image stays 0. pose: camera-to-object (4,4).
-    nthreads: ray-casting threads, 0 = all cores."""
+    With `hull` (M,3 points in the object frame around the mesh: its convex hull's vertices,
+    or its bounding box corners) only the pixels of the rectangle around their projection are
+    cast; the rest of the image stays 0. pose: camera-to-object (4,4). nthreads: ray-casting
+    threads, 0 = all cores."""
     depth = np.zeros((height, width), np.float32)
     cosine = np.zeros((height, width), np.float32)
-    window = None if bounds is None else pixel_window(bounds, pose, K, width, height)
+    window = None if hull is None else pixel_window(hull, pose, K, width, height)
     r0, r1, c0, c1 = window or (0, height - 1, 0, width - 1)
     if r0 > r1 or c0 > c1:
         return depth, cosine
@@ -177,10 +183,12 @@ def render_views(mesh, config: dict, rng: np.random.Generator):
     cam, noise, vws = config["camera"], config["noise"], config["views"]
     K = intrinsics(cam)
     poses = look_at(fibonacci_sphere(vws["count"], vws["radius"]), np.zeros(3))
+    # The hull's projection bounds the object's pixels tighter than its box's: fewer rays.
+    hull = mesh.convex_hull.vertices
 
     depths, points, normals, pixels, offsets = [], [], [], [], [0]
     for pose in poses:
-        clean, cosine = render_depth(scene, pose, K, cam["width"], cam["height"], mesh.bounds)
+        clean, cosine = render_depth(scene, pose, K, cam["width"], cam["height"], hull)
         depth = apply_noise(clean, cosine, cam["fx"], noise, rng)
         pts, pix = back_project(depth, pose, K)
         depths.append(depth)

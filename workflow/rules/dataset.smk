@@ -40,7 +40,7 @@ rule sets:
     output:
         arrays=DATASET_ARRAYS,
         index=DATASET_INDEXES,
-        stats="results/dataset/stats.csv",
+        stats=report("results/dataset/stats.csv", caption="../report/stats.rst", category="Dataset"),
     params:
         config=stage_config("sets"),
         out_dir=lambda w, output: os.path.dirname(output.stats),

@@ -6,7 +6,12 @@ rule templates:
     output:
         templates="results/templates/{object}.npz",
         index="results/templates/{object}.parquet",
-        figure="results/figures/templates_{object}.png",
+        figure=report(
+            "results/figures/templates_{object}.png",
+            caption="../report/templates.rst",
+            category="Templates",
+            labels={"object": "{object}"},
+        ),
     params:
         config=stage_config("templates"),
     conda:

@@ -1,0 +1,55 @@
+"""Run every benchmark and write results/bench/summary.md (each one's full output).
+
+Each benchmark measures side by side in one run and prints a ratio; absolute times on these
+machines are noisy, the ratios are the figures. Run on a quiet machine.
+
+    python benchmarks/run_all.py [--quick]    # --quick: skip the -j2 vs -j1 scaling run
+
+The scaling run generates the default config's data twice (about 15 minutes on 2 cores); the
+scale model reads the benchmark files of a finished `snakemake -j2 all` in results/.
+"""
+
+import argparse
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCHMARKS = [
+    ("Physics labelling", "bench_simulate.py"),
+    ("Rendering", "bench_render.py"),
+    ("Templates", "bench_templates.py"),
+    ("Training", "bench_training.py"),
+    ("Parallel scaling", "bench_scaling.py"),
+    ("Scale model", "scale_model.py"),
+]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="skip the scaling benchmark")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "bench" / "summary.md")
+    args = parser.parse_args()
+    sections = [f"# Benchmarks\n\n`python benchmarks/run_all.py` on {time.strftime('%F')}; "
+                "every ratio is measured side by side in one run.\n"]
+    for title, script in BENCHMARKS:
+        if args.quick and script == "bench_scaling.py":
+            continue
+        print(f"== {title}: {script}", flush=True)
+        start = time.perf_counter()
+        out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / script)],
+                             capture_output=True, text=True, cwd=ROOT)
+        text = out.stdout if out.returncode == 0 else out.stdout + out.stderr[-3000:]
+        print(text, flush=True)
+        status = "" if out.returncode == 0 else f" (FAILED, exit {out.returncode})"
+        body = text if script == "scale_model.py" else f"```\n{text.rstrip()}\n```"
+        sections.append(f"## {title}{status}\n\n`python benchmarks/{script}`, "
+                        f"{time.perf_counter() - start:.0f} s\n\n{body.rstrip()}\n")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text("\n".join(sections))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

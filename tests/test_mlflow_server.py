@@ -1,0 +1,88 @@
+"""A real `mlflow server` on 127.0.0.1 over the store a smoke run wrote: what the README's
+`mlflow ui` shows is there, through the REST API."""
+
+import json
+import socket
+import subprocess
+import sys
+import time
+import urllib.parse
+import urllib.request
+
+import pytest
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def server(smoke_runs, tmp_path_factory):
+    results = smoke_runs[0] / "results"
+    port = free_port()
+    log = (tmp_path_factory.mktemp("server") / "server.log").open("w")
+    process = subprocess.Popen(
+        [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1", "--port", str(port),
+         "--backend-store-uri", f"sqlite:///{results / 'mlflow.db'}", "--workers", "1"],
+        stdout=log, stderr=subprocess.STDOUT, cwd=smoke_runs[0])
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 120
+    while True:
+        try:
+            urllib.request.urlopen(f"{url}/health", timeout=2)
+            break
+        except OSError:
+            assert process.poll() is None, "mlflow server exited: see its log"
+            assert time.monotonic() < deadline, "mlflow server did not start in 120 s"
+            time.sleep(0.5)
+    yield url
+    process.terminate()
+    process.wait(timeout=30)
+    log.close()
+
+
+def get(url, path, **query):
+    with urllib.request.urlopen(f"{url}/api/2.0/mlflow/{path}?{urllib.parse.urlencode(query)}",
+                                timeout=30) as response:
+        return json.load(response)
+
+
+def post(url, path, body):
+    request = urllib.request.Request(f"{url}/api/2.0/mlflow/{path}",
+                                     data=json.dumps(body).encode(),
+                                     headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(request, timeout=30) as response:
+        return json.load(response)
+
+
+@pytest.mark.slow
+def test_runs_metrics_and_artifacts_are_served(server):
+    experiment = get(server, "experiments/get-by-name", experiment_name="topgrasp")["experiment"]
+    runs = post(server, "runs/search", {"experiment_ids": [experiment["experiment_id"]],
+                                        "max_results": 1000})["runs"]
+
+    def tags(run):
+        return {t["key"]: t["value"] for t in run["data"].get("tags", [])}
+
+    parents = [r for r in runs if "mlflow.parentRunId" not in tags(r)]
+    assert len(parents) == 1 and parents[0]["info"]["status"] == "FINISHED"
+    children = {r["info"]["run_name"]: r for r in runs if r is not parents[0]}
+    assert {tags(r)["rule"] for r in children.values()} >= {
+        "preprocess", "render", "grasps", "simulate", "templates", "catalog", "binarize",
+        "split", "sets", "train", "report"}
+
+    ranking = next(r for name, r in children.items() if name.startswith("train/ranking/"))
+    metrics = {m["key"] for m in ranking["data"]["metrics"]}
+    assert {"top1", "tau", "loss"} <= metrics
+    history = get(server, "metrics/get-history", run_id=ranking["info"]["run_id"],
+                  metric_key="loss")["metrics"]
+    assert len(history) > 1  # the per-step loss curve
+
+    report = children["report"]
+    files = get(server, "artifacts/list", run_id=report["info"]["run_id"])["files"]
+    assert {"fig6.png", "table5.md"} <= {f["path"] for f in files}
+    templates = children["templates/duck"]
+    files = get(server, "artifacts/list", run_id=templates["info"]["run_id"])["files"]
+    assert [f["path"] for f in files] == ["templates_duck.png"]

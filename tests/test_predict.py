@@ -87,6 +87,21 @@ def test_cli_prints_the_top_grasp_and_draws_it(scene, tmp_path):
     assert image.stat().st_size > 10_000
 
 
+def test_cnn_model_file_round_trips_with_the_same_bytes(tmp_path):
+    from topgrasp.models import GraspCNN
+
+    torch.manual_seed(0)
+    net = GraspCNN()
+    info = {"template_shape": [32, 32], "settings": {"cnn": {}}, "tau": 0.5}
+    model_file.save(net, tmp_path / "a.model", info)
+    model_file.save(net, tmp_path / "b.model", info)  # another (temporary) file name
+    assert (tmp_path / "a.model").read_bytes() == (tmp_path / "b.model").read_bytes()
+    loaded, loaded_info = model_file.load(tmp_path / "b.model")
+    assert loaded_info == info
+    for key, value in net.state_dict().items():
+        assert torch.equal(loaded.state_dict()[key], value), key
+
+
 class Payload:
     def __reduce__(self):
         return (open, ("PWNED", "w"))

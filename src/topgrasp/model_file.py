@@ -10,6 +10,8 @@ camera, views, cnn), so `topgrasp predict` extracts templates exactly as trainin
   beyond skops' defaults (scikit-learn's tree node storage) and refuses any other.
 - A group without training data gives an empty file."""
 
+import zipfile
+from io import BytesIO
 from pathlib import Path
 
 from topgrasp import io
@@ -29,8 +31,12 @@ def save(model, path, info: dict) -> None:
         elif hasattr(model, "state_dict"):
             import torch
 
+            # Through memory: torch names the archive's folder after a file's name, which
+            # would put the random temporary name into the model file's bytes.
+            buffer = BytesIO()
             torch.save({"format": CNN_FORMAT, "state_dict": model.state_dict(), "info": info},
-                       tmp)
+                       buffer)
+            tmp.write_bytes(buffer.getvalue())
         else:
             import skops.io
 
@@ -45,22 +51,20 @@ def load(path):
         raise ModelFileError(f"model file {path} does not exist")
     if path.stat().st_size == 0:
         raise ModelFileError(f"model file {path} holds no model: its group had no training data")
-    with path.open("rb") as f:
-        magic = f.read(2)
-    if magic != b"PK":  # both formats are zip archives
+    if not zipfile.is_zipfile(path):  # both formats are zip archives
+        raise ModelFileError(f"{path} is not a topgrasp model file")
+    with zipfile.ZipFile(path) as archive:
+        names = archive.namelist()
+    loader = (_load_forest if "schema.json" in names
+              else _load_cnn if any(n.endswith("/data.pkl") for n in names) else None)
+    if loader is None:
         raise ModelFileError(f"{path} is not a topgrasp model file")
     try:
-        return _load_cnn(path)
+        return loader(path)
     except ModelFileError:
         raise
-    except Exception as cnn_error:  # not a torch archive: a forest?
-        try:
-            return _load_forest(path)
-        except ModelFileError:
-            raise
-        except Exception as forest_error:
-            raise ModelFileError(f"{path} is not a topgrasp model file ({cnn_error}; "
-                                 f"{forest_error})") from forest_error
+    except Exception as error:  # e.g. weights_only refusing a pickled object
+        raise ModelFileError(f"{path} is not a topgrasp model file ({error})") from error
 
 
 def _load_cnn(path: Path):

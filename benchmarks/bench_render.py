@@ -4,7 +4,7 @@ Scene: pybullet_data's duck, centred on its centroid and scaled to 10 cm, seen f
 on a 0.6 m sphere by a 640x480 camera (fx = fy = 525). Prints ms per view for each renderer,
 the speed-ups, and how well the noise-free depth images agree.
 
-    python benchmarks/bench_render.py [--views 16] [--repeats 3]
+    python benchmarks/bench_render.py [--views 16] [--repeats 7]
 """
 
 import argparse
@@ -69,26 +69,26 @@ def tiny_depth(pose, proj):
 def per_view_ms(renderers: dict, poses, repeats):
     """Mean milliseconds per view of each renderer, best of `repeats`, and each one's images.
 
-    The renderers take turns view by view, so a slow spell of a noisy machine hits them all
+    A renderer renders all views in a row, as the render stage does for an object; the
+    renderers take turns round by round, so a slow spell of a noisy machine hits them all
     alike and their ratios hold."""
     totals = {name: np.full(repeats, 0.0) for name in renderers}
-    images = {name: [] for name in renderers}
     for k in range(repeats):
-        for pose in poses:
-            for name, render in renderers.items():
-                start = time.perf_counter()
-                image = render(pose)
-                totals[name][k] += time.perf_counter() - start
-                if k == repeats - 1:
-                    images[name].append(image)
-    return ({name: 1000 * t.min() / len(poses) for name, t in totals.items()},
-            {name: np.array(i) for name, i in images.items()})
+        for name, render in renderers.items():
+            start = time.perf_counter()
+            for _ in render(poses):
+                pass
+            totals[name][k] = time.perf_counter() - start
+    # Copies, untimed: the open3d renderer reuses its images from one view to the next.
+    images = {name: np.array([image.copy() for image in render(poses)])
+              for name, render in renderers.items()}
+    return {name: 1000 * t.min() / len(poses) for name, t in totals.items()}, images
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--views", type=int, default=16)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=7)
     args = parser.parse_args()
 
     mesh = duck()
@@ -105,11 +105,12 @@ def main():
     hull, box = mesh.convex_hull.vertices, views.box_corners(mesh.bounds)
 
     def cast(points, nthreads=0):
-        return lambda pose: views.render_depth(scene, pose, K, W, H, points, nthreads)[0]
+        return lambda poses: (depth for depth, _ in
+                              views.render_depths(scene, poses, K, W, H, points, nthreads))
 
     tiny = "pybullet TinyRenderer (DIRECT)"
     renderers = {
-        tiny: lambda pose: tiny_depth(pose, proj),
+        tiny: lambda poses: (tiny_depth(pose, proj) for pose in poses),
         "open3d cast, full frame": cast(None),
         "open3d cast, bounding box window": cast(box),
         "open3d cast, hull window (the pipeline's)": cast(hull),
@@ -126,7 +127,7 @@ def main():
     p.disconnect()
 
     print(f"duck {mesh.extents.round(3)} m, {len(mesh.faces)} triangles, {args.views} views at "
-          f"0.6 m, {W}x{H}, best of {args.repeats}, renderers taking turns view by view")
+          f"0.6 m, {W}x{H}, best of {args.repeats}, renderers taking turns")
     for name, value in ms.items():
         print(f"  {name:44s} {value:8.2f} ms/view   speed-up vs TinyRenderer "
               f"{ms[tiny] / value:6.1f}x")

@@ -17,8 +17,8 @@ def view_of(mesh, eye, config):
     camera = config["camera"]
     K = views.intrinsics(camera)
     pose = look_at(np.asarray([eye], float), np.zeros(3))[0]
-    depth, _ = views.render_depth(views.make_scene(mesh), pose, K, camera["width"],
-                                  camera["height"])
+    depth, _ = next(views.render_depths(views.make_scene(mesh), pose[None], K, camera["width"],
+                                        camera["height"]))
     points, pixels = views.back_project(depth, pose, K)
     return {"camera_poses": pose[None], "intrinsics": K, "depth": depth[None],
             "points": points, "view_offsets": np.array([0, len(points)]), "pixels": pixels}

@@ -35,7 +35,7 @@ def head_on(distance: float) -> np.ndarray:
 def render(mesh, pose, k=K, width=W, height=H, bounds=True):
     scene = views.make_scene(mesh)
     hull = mesh.convex_hull.vertices if bounds else None
-    return views.render_depth(scene, pose, k, width, height, hull)
+    return next(views.render_depths(scene, pose[None], k, width, height, hull))
 
 
 def test_box_face_head_on(tmp_path):
@@ -97,13 +97,41 @@ def test_hull_and_bounding_box_windows_equal_the_full_frame():
     # One with the box cut by the image border.
     poses = np.concatenate([poses, look_at(np.array([[0.4, 0.0, 0.0]]), np.array([0, 0.22, 0]))])
     scene = views.make_scene(mesh)
-    for pose in poses:
-        full = views.render_depth(scene, pose, K, W, H)
-        for points in (views.box_corners(mesh.bounds), mesh.convex_hull.vertices):
-            box = views.render_depth(scene, pose, K, W, H, points)
-            np.testing.assert_array_equal(box[0], full[0])
-            np.testing.assert_array_equal(box[1], full[1])
-    assert np.count_nonzero(box[0]) > 0 and np.count_nonzero(box[0][:, 0]) > 0
+    full = [(d.copy(), c.copy()) for d, c in views.render_depths(scene, poses, K, W, H)]
+    for points in (views.box_corners(mesh.bounds), mesh.convex_hull.vertices):
+        windows = views.pixel_windows(points, poses, K, W, H)
+        assert np.all(windows[-2] == (0, H - 1, 0, W - 1))  # the view from inside
+        for (depth, cosine), (full_depth, full_cosine) in zip(
+            views.render_depths(scene, poses, K, W, H, points), full, strict=True
+        ):
+            np.testing.assert_array_equal(depth, full_depth)
+            np.testing.assert_array_equal(cosine, full_cosine)
+    # The last view sees the box, cut by the image border.
+    assert np.count_nonzero(full_depth) > 0 and np.count_nonzero(full_depth[:, 0]) > 0
+
+
+def test_windows_of_a_hull_behind_or_beside_the_camera():
+    hull = trimesh.creation.box(extents=(0.05, 0.05, 0.05)).vertices
+    behind = look_at(np.array([[0.5, 0.0, 0.0]]), np.array([1.0, 0.0, 0.0]))
+    beside = look_at(np.array([[0.5, -0.2, 0.0]]), np.array([0.5, 1.0, 0.0]))
+    np.testing.assert_array_equal(  # the box behind the camera: no shortcut
+        views.pixel_windows(hull, behind, K, W, H), [[0, H - 1, 0, W - 1]])
+    r0, r1, c0, c1 = views.pixel_windows(hull, beside, K, W, H)[0]  # in front, out of view
+    assert r0 > r1 or c0 > c1
+    depth, cosine = next(views.render_depths(views.make_scene(trimesh.creation.box(
+        extents=(0.05, 0.05, 0.05))), beside, K, W, H, hull))
+    assert np.count_nonzero(depth) == 0 and np.count_nonzero(cosine) == 0
+
+
+def test_reused_images_are_cleared_between_views():
+    mesh = trimesh.creation.box(extents=(0.05, 0.05, 0.05))
+    poses = look_at(fibonacci_sphere(3, 0.3), np.zeros(3))
+    scene, hull = views.make_scene(mesh), mesh.convex_hull.vertices
+    alone = [next(views.render_depths(scene, pose[None], K, W, H, hull))[0].copy()
+             for pose in poses]
+    together = views.render_depths(scene, poses, K, W, H, hull)
+    for (depth, _), expected in zip(together, alone, strict=True):
+        np.testing.assert_array_equal(depth, expected)
 
 
 @pytest.mark.parametrize("z", [0.5, 1.5])

@@ -49,55 +49,80 @@ def box_corners(bounds) -> np.ndarray:
     return np.asarray(bounds, dtype=float)[_CORNERS, [0, 1, 2]]
 
 
-def pixel_window(points, pose, K, width, height):
-    """Row and column ranges (r0, r1, c0, c1), inclusive, of the pixels whose rays can hit
-    the convex hull of `points` (M,3, object frame: e.g. the mesh's hull vertices, or the
-    corners of its bounding box); None when a point is not in front of the camera (then any
-    pixel may hit), an empty range when the hull is out of view."""
-    cam = (np.asarray(points, dtype=float) - pose[:3, 3]) @ pose[:3, :3]  # R^T (p - t)
-    if cam[:, 2].min() <= 1e-6:
-        return None
-    uv = (cam[:, :2] / cam[:, 2:]) @ K[:2, :2].T + K[:2, 2]
+def pixel_windows(points, poses, K, width, height) -> np.ndarray:
+    """For each camera pose (V,4,4), the row and column ranges (V,4: r0, r1, c0, c1, inclusive)
+    of the pixels whose rays can hit the convex hull of `points` (M,3, object frame: e.g. the
+    mesh's hull vertices, or the corners of its bounding box). The full image where a point is
+    not in front of the camera (then any pixel may hit); an empty range (r0 > r1 or c0 > c1)
+    where the hull is out of view. K has no skew, as intrinsics() builds it."""
+    rot, eye = poses[:, :3, :3], poses[:, :3, 3]
+    # Camera-frame x, y, z rows (V,3,M) of R^T (p - eye): the min and max run along rows.
+    cam = rot.transpose(0, 2, 1) @ np.asarray(points, dtype=float).T
+    cam -= (rot.transpose(0, 2, 1) @ eye[:, :, None])
+    with np.errstate(divide="ignore", invalid="ignore"):  # z <= 0: the full image, below
+        u = cam[:, 0] / cam[:, 2] * K[0, 0] + K[0, 2]
+        v = cam[:, 1] / cam[:, 2] * K[1, 1] + K[1, 2]
     # A pixel's ray hits the hull only if its centre lies inside the convex hull of the
     # projected points; one pixel of margin absorbs rounding.
-    (c0, r0), (c1, r1) = np.floor(uv.min(0)) - 1, np.ceil(uv.max(0)) + 1
-    return max(int(r0), 0), min(int(r1), height - 1), max(int(c0), 0), min(int(c1), width - 1)
+    windows = np.stack([np.maximum(np.floor(v.min(1)) - 1, 0),
+                        np.minimum(np.ceil(v.max(1)) + 1, height - 1),
+                        np.maximum(np.floor(u.min(1)) - 1, 0),
+                        np.minimum(np.ceil(u.max(1)) + 1, width - 1)], axis=1)
+    windows[cam[:, 2].min(1) <= 1e-6] = (0, height - 1, 0, width - 1)
+    return windows.astype(np.int64)
 
 
-def render_depth(scene, pose, K, width, height, hull=None, nthreads=0):
-    """Noise-free depth along the optical axis (H,W float32, 0 = miss) and the cosine of the
-    incidence angle between the hit triangle's normal and the ray (H,W float32, 0 = miss).
+def render_depths(scene, poses, K, width, height, hull=None, nthreads=0):
+    """Yields, for each camera pose (V,4,4, camera-to-object) in turn, the noise-free depth along
+    the optical axis (H,W float32, 0 = miss) and the cosine of the incidence angle between the
+    hit triangle's normal and the ray (H,W float32, 0 = miss). Both images are reused for the
+    next pose: copy what must outlive a step. (Fresh images would cost a third as much as the
+    ray casting: each page first written is a page fault.)
 
-    With `hull` (M,3 points in the object frame around the mesh: its convex hull's vertices,
-    or its bounding box corners) only the pixels of the rectangle around their projection are
-    cast; the rest of the image stays 0. pose: camera-to-object (4,4). nthreads: ray-casting
-    threads, 0 = all cores."""
+    With `hull` (points in the object frame around the mesh: its convex hull's vertices, or its
+    bounding box corners) only the pixels of the rectangle around their projection are cast;
+    the rest stays 0. Misses cost a fifth of a hit, so a tighter outline than the rectangle
+    saves less than it costs to find. nthreads: ray-casting threads, 0 = all cores."""
+    poses = np.asarray(poses, dtype=float)
+    full = np.tile([0, height - 1, 0, width - 1], (len(poses), 1))
+    windows = full if hull is None else pixel_windows(hull, poses, K, width, height)
+    shapes = np.maximum(windows[:, [1, 3]] - windows[:, [0, 2]] + 1, 0)
+    rays = np.empty((np.prod(shapes, axis=1).max(initial=0), 6), np.float32)
+    # Each column's x and each row's y of the camera-frame ray [x, y, 1] = K^-1 [u, v, 1].
+    xs = ((np.arange(width) - K[0, 2]) / K[0, 0]).astype(np.float32)
+    ys = ((np.arange(height) - K[1, 2]) / K[1, 1]).astype(np.float32)
     depth = np.zeros((height, width), np.float32)
     cosine = np.zeros((height, width), np.float32)
-    window = None if hull is None else pixel_window(hull, pose, K, width, height)
-    r0, r1, c0, c1 = window or (0, height - 1, 0, width - 1)
-    if r0 > r1 or c0 > c1:
-        return depth, cosine
-    # direction = R K^-1 [u, v, 1] = R [x, y, 1] (K is upper triangular), so t_hit is the depth
-    # along the optical axis. Rows and columns broadcast and are combined elementwise (no
-    # matmul), so a pixel's ray is bit-identical whatever the window.
-    u = np.arange(c0, c1 + 1, dtype=float)[None, :]
-    v = np.arange(r0, r1 + 1, dtype=float)[:, None]
-    y = (v - K[1, 2]) / K[1, 1]
-    x = (u - K[0, 2] - K[0, 1] * y) / K[0, 0]
-    rot = pose[:3, :3]
-    rays = np.empty((r1 - r0 + 1, c1 - c0 + 1, 6), np.float32)
-    rays[..., :3] = pose[:3, 3]
+    for pose, (r0, r1, c0, c1), (h, w) in zip(poses, windows, shapes, strict=True):
+        window = np.s_[r0 : r1 + 1, c0 : c1 + 1]
+        if h * w:
+            x, y = xs[None, c0 : c1 + 1], ys[r0 : r1 + 1, None]
+            cast(scene, pose, x, y, rays[: h * w].reshape(h, w, 6), nthreads,
+                 depth[window], cosine[window])
+        yield depth, cosine
+        depth[window] = 0
+        cosine[window] = 0
+
+
+def cast(scene, pose, x, y, rays, nthreads, depth, cosine) -> None:
+    """Casts the rays of the camera-frame directions [x, y, 1] (x: 1,w; y: h,1) into `depth`
+    and `cosine` (h,w each); `rays`: room for them (h,w,6 float32)."""
+    # direction = R [x, y, 1], so t_hit is the depth along the optical axis. float32 and
+    # elementwise (no matmul): a pixel's ray is bit-identical whatever the window.
+    rot = pose[:3, :3].astype(np.float32)
+    # The origins, written as one 12-byte item per ray: 3x faster than rays[..., :3] = eye.
+    triplet = np.dtype((np.void, 12))
+    rays.view(triplet)[..., 0] = pose[:3, 3].astype(np.float32).view(triplet)[0]
     for i in range(3):
-        rays[..., 3 + i] = rot[i, 0] * x + rot[i, 1] * y + rot[i, 2]
+        np.add(rot[i, 0] * x, rot[i, 1] * y + rot[i, 2], out=rays[..., 3 + i])
     hits = scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=nthreads)
     t, normal = hits["t_hit"].numpy(), hits["primitive_normals"].numpy()
     # |cos|: the triangle winding of arbitrary meshes is not trusted to point outward. Misses
     # have zero normals, hence cosine 0. |ray| = |[x, y, 1]|.
-    dot = np.abs(np.einsum("...i,...i", normal, rays[..., 3:]))
-    cosine[r0 : r1 + 1, c0 : c1 + 1] = dot / np.sqrt(x * x + y * y + 1)
-    depth[r0 : r1 + 1, c0 : c1 + 1] = np.where(np.isfinite(t), t, 0.0)
-    return depth, cosine
+    dot = np.abs(normal[..., 0] * rays[..., 3] + normal[..., 1] * rays[..., 4]
+                 + normal[..., 2] * rays[..., 5])
+    np.divide(dot, np.sqrt(x * x + (y * y + 1)), out=cosine)
+    np.copyto(depth, t, where=np.isfinite(t))
 
 
 def axial_sigma(z, noise: dict):
@@ -185,10 +210,10 @@ def render_views(mesh, config: dict, rng: np.random.Generator):
     poses = look_at(fibonacci_sphere(vws["count"], vws["radius"]), np.zeros(3))
     # The hull's projection bounds the object's pixels tighter than its box's: fewer rays.
     hull = mesh.convex_hull.vertices
+    images = render_depths(scene, poses, K, cam["width"], cam["height"], hull)
 
     depths, points, normals, pixels, offsets = [], [], [], [], [0]
-    for pose in poses:
-        clean, cosine = render_depth(scene, pose, K, cam["width"], cam["height"], hull)
+    for pose, (clean, cosine) in zip(poses, images, strict=True):
         depth = apply_noise(clean, cosine, cam["fx"], noise, rng)
         pts, pix = back_project(depth, pose, K)
         depths.append(depth)

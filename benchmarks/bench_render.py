@@ -2,7 +2,8 @@
 
 Scene: pybullet_data's duck, centred on its centroid and scaled to 10 cm, seen from 16 views
 on a 0.6 m sphere by a 640x480 camera (fx = fy = 525). Prints ms per view for each renderer,
-the speed-ups, and how well the noise-free depth images agree.
+the speed-ups, and how well the noise-free depth images agree; then the pipeline's cast against
+TinyRenderer for other pybullet_data meshes in the same setting.
 
     python benchmarks/bench_render.py [--views 16] [--repeats 7]
 """
@@ -27,11 +28,25 @@ K = views.intrinsics(CONFIG["camera"])
 NEAR, FAR = 0.01, 10.0
 
 
-def duck() -> trimesh.Trimesh:
-    mesh = trimesh.load(Path(pybullet_data.getDataPath()) / "duck.obj", force="mesh")
+OTHERS = ("bunny", "soccerball", "teddy2_VHACD_CHs", "sphere_smooth", "cube")
+
+
+def pybullet_mesh(name: str = "duck") -> trimesh.Trimesh:
+    """pybullet_data's `name`.obj, centred on its centroid and scaled to 10 cm."""
+    mesh = trimesh.load(Path(pybullet_data.getDataPath()) / f"{name}.obj", force="mesh")
     mesh.apply_translation(-mesh.centroid)
     mesh.apply_scale(0.10 / mesh.extents.max())
     return mesh
+
+
+def show_in_pybullet(mesh) -> None:
+    """Makes `mesh` the only body of pybullet's scene."""
+    p.resetSimulation()
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "mesh.obj"
+        mesh.export(path, include_texture=False)
+        visual = p.createVisualShape(p.GEOM_MESH, fileName=str(path))
+        p.createMultiBody(baseMass=0, baseVisualShapeIndex=visual)
 
 
 def projection_matrix(k, width, height, near, far, sample=0.0):
@@ -91,14 +106,10 @@ def main():
     parser.add_argument("--repeats", type=int, default=7)
     args = parser.parse_args()
 
-    mesh = duck()
+    mesh = pybullet_mesh()
     poses = look_at(fibonacci_sphere(args.views, 0.6), np.zeros(3))
     p.connect(p.DIRECT)
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "duck.obj"
-        mesh.export(path, include_texture=False)
-        visual = p.createVisualShape(p.GEOM_MESH, fileName=str(path))
-        p.createMultiBody(baseMass=0, baseVisualShapeIndex=visual)
+    show_in_pybullet(mesh)
     scene = views.make_scene(mesh)
     proj = projection_matrix(K, W, H, NEAR, FAR)
 
@@ -124,7 +135,6 @@ def main():
         views.render_views(mesh, noise_free, np.random.default_rng(0))
         stage_ms.append(1000 * (time.perf_counter() - start) / args.views)
     ms["render_views (hull cast + noise + normals)"] = min(stage_ms)
-    p.disconnect()
 
     print(f"duck {mesh.extents.round(3)} m, {len(mesh.faces)} triangles, {args.views} views at "
           f"0.6 m, {W}x{H}, best of {args.repeats}, renderers taking turns")
@@ -132,16 +142,35 @@ def main():
         print(f"  {name:44s} {value:8.2f} ms/view   speed-up vs TinyRenderer "
               f"{ms[tiny] / value:6.1f}x")
     print("  (target: the pipeline's cast >= 10x TinyRenderer)")
-    tiny, o3d_depth = images[tiny], images["open3d cast, hull window (the pipeline's)"]
-    both = (tiny > 0) & (o3d_depth > 0)
-    either = (tiny > 0) | (o3d_depth > 0)
-    diff = np.abs(tiny - o3d_depth)[both]
+    tr_depth, o3d_depth = images[tiny], images["open3d cast, hull window (the pipeline's)"]
+    both = (tr_depth > 0) & (o3d_depth > 0)
+    either = (tr_depth > 0) | (o3d_depth > 0)
+    diff = np.abs(tr_depth - o3d_depth)[both]
     print("agreement, TinyRenderer vs open3d (all views):")
     print(f"  pixels hit by either / both           {either.sum()} / {both.sum()}")
-    print(f"  hit/miss agrees, whole images         {np.mean((tiny > 0) == (o3d_depth > 0)):.5f}")
+    print(f"  hit/miss agrees, whole images         {np.mean(both == either):.5f}")
     print(f"  hit/miss agrees, pixels hit by either {both.sum() / either.sum():.4f}")
     print(f"  |depth difference| on pixels both hit median {1e6 * np.median(diff):.1f} um, "
           f"95% {1e6 * np.percentile(diff, 95):.1f} um, max {1e6 * diff.max():.1f} um")
+
+    print("other pybullet_data meshes, same setting: TinyRenderer against the pipeline's cast")
+    for name in OTHERS:
+        other = pybullet_mesh(name)
+        show_in_pybullet(other)
+        scene = views.make_scene(other)
+        ms, images = per_view_ms({
+            tiny: lambda poses: (tiny_depth(pose, proj) for pose in poses),
+            "cast": lambda poses, s=scene, h=other.convex_hull.vertices: (
+                depth for depth, _ in views.render_depths(s, poses, K, W, H, h)),
+        }, poses, args.repeats)
+        hits = np.count_nonzero(images["cast"]) / len(poses)
+        agree = np.mean((images[tiny] > 0) == (images["cast"] > 0))
+        print(f"  {name:18s} {len(other.faces):6d} triangles, {hits:6.0f} px hit/view: "
+              f"{ms[tiny]:5.2f} vs {ms['cast']:5.2f} ms/view, "
+              f"speed-up {ms[tiny] / ms['cast']:5.1f}x, hit/miss agrees {agree:.5f}")
+
+
+    p.disconnect()
 
 
 if __name__ == "__main__":

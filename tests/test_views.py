@@ -123,15 +123,25 @@ def test_windows_of_a_hull_behind_or_beside_the_camera():
     assert np.count_nonzero(depth) == 0 and np.count_nonzero(cosine) == 0
 
 
-def test_reused_images_are_cleared_between_views():
+@pytest.mark.parametrize("rays_per_cast", [1, 30_000, views.RAYS_PER_CAST])
+def test_views_cast_together_or_apart_are_the_same(monkeypatch, rays_per_cast):
+    # One view per cast, a few, or all in one: the same images, and the reused images are
+    # cleared from one view to the next.
     mesh = trimesh.creation.box(extents=(0.05, 0.05, 0.05))
-    poses = look_at(fibonacci_sphere(3, 0.3), np.zeros(3))
+    poses = look_at(fibonacci_sphere(5, 0.3), np.zeros(3))
     scene, hull = views.make_scene(mesh), mesh.convex_hull.vertices
     alone = [next(views.render_depths(scene, pose[None], K, W, H, hull))[0].copy()
              for pose in poses]
+    monkeypatch.setattr(views, "RAYS_PER_CAST", rays_per_cast)
     together = views.render_depths(scene, poses, K, W, H, hull)
     for (depth, _), expected in zip(together, alone, strict=True):
         np.testing.assert_array_equal(depth, expected)
+        assert np.count_nonzero(depth) > 1000
+
+
+def test_batches_keep_to_the_limit():
+    assert list(views._batches(np.array([5, 5, 0, 3, 12, 1]), 10)) == [[0, 1, 2], [3], [4], [5]]
+    assert list(views._batches(np.array([], int), 10)) == []
 
 
 @pytest.mark.parametrize("z", [0.5, 1.5])

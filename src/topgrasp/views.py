@@ -72,6 +72,11 @@ def pixel_windows(points, poses, K, width, height) -> np.ndarray:
     return windows.astype(np.int64)
 
 
+# Rays cast together at most (about 60 MB with open3d's outputs); one call for many views
+# saves a tenth of the casting time against one call per view.
+RAYS_PER_CAST = 1 << 20
+
+
 def render_depths(scene, poses, K, width, height, hull=None, nthreads=0):
     """Yields, for each camera pose (V,4,4, camera-to-object) in turn, the noise-free depth along
     the optical axis (H,W float32, 0 = miss) and the cosine of the incidence angle between the
@@ -87,36 +92,65 @@ def render_depths(scene, poses, K, width, height, hull=None, nthreads=0):
     full = np.tile([0, height - 1, 0, width - 1], (len(poses), 1))
     windows = full if hull is None else pixel_windows(hull, poses, K, width, height)
     shapes = np.maximum(windows[:, [1, 3]] - windows[:, [0, 2]] + 1, 0)
-    rays = np.empty((np.prod(shapes, axis=1).max(initial=0), 6), np.float32)
+    sizes = np.prod(shapes, axis=1)
     # Each column's x and each row's y of the camera-frame ray [x, y, 1] = K^-1 [u, v, 1].
     xs = ((np.arange(width) - K[0, 2]) / K[0, 0]).astype(np.float32)
     ys = ((np.arange(height) - K[1, 2]) / K[1, 1]).astype(np.float32)
     depth = np.zeros((height, width), np.float32)
     cosine = np.zeros((height, width), np.float32)
-    for pose, (r0, r1, c0, c1), (h, w) in zip(poses, windows, shapes, strict=True):
-        window = np.s_[r0 : r1 + 1, c0 : c1 + 1]
-        if h * w:
-            x, y = xs[None, c0 : c1 + 1], ys[r0 : r1 + 1, None]
-            cast(scene, pose, x, y, rays[: h * w].reshape(h, w, 6), nthreads,
-                 depth[window], cosine[window])
-        yield depth, cosine
-        depth[window] = 0
-        cosine[window] = 0
+
+    def window_of(i):
+        """View i's window as image slices and its columns' x (1,w) and rows' y (h,1)."""
+        r0, r1, c0, c1 = windows[i]
+        return np.s_[r0 : r1 + 1, c0 : c1 + 1], xs[None, c0 : c1 + 1], ys[r0 : r1 + 1, None]
+
+    for batch in _batches(sizes, RAYS_PER_CAST):
+        ends = np.cumsum(sizes[batch])
+        rays = np.empty((ends[-1], 6), np.float32)
+        # Each view's block of rays, and of hits, as (h,w,...) arrays.
+        blocks = [np.s_[end - sizes[i] : end] for i, end in zip(batch, ends, strict=True)]
+        for i, block in zip(batch, blocks, strict=True):
+            _, x, y = window_of(i)
+            fill_rays(poses[i], x, y, rays[block].reshape(*shapes[i], 6))
+        hits = scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=nthreads)
+        t, normal = hits["t_hit"].numpy(), hits["primitive_normals"].numpy()
+        for i, block in zip(batch, blocks, strict=True):
+            window, x, y = window_of(i)
+            write_hits(t[block].reshape(shapes[i]), normal[block].reshape(*shapes[i], 3), x, y,
+                       rays[block].reshape(*shapes[i], 6), depth[window], cosine[window])
+            yield depth, cosine
+            depth[window] = 0
+            cosine[window] = 0
 
 
-def cast(scene, pose, x, y, rays, nthreads, depth, cosine) -> None:
-    """Casts the rays of the camera-frame directions [x, y, 1] (x: 1,w; y: h,1) into `depth`
-    and `cosine` (h,w each); `rays`: room for them (h,w,6 float32)."""
-    # direction = R [x, y, 1], so t_hit is the depth along the optical axis. float32 and
-    # elementwise (no matmul): a pixel's ray is bit-identical whatever the window.
+def _batches(sizes, limit):
+    """Consecutive index groups of `sizes` whose sums stay within `limit` (a larger size alone)."""
+    batch, total = [], 0
+    for i, size in enumerate(sizes):
+        if batch and total + size > limit:
+            yield batch
+            batch, total = [], 0
+        batch.append(i)
+        total += size
+    if batch:
+        yield batch
+
+
+def fill_rays(pose, x, y, rays) -> None:
+    """Writes into `rays` (h,w,6 float32) the rays of camera-frame directions [x, y, 1]
+    (x: 1,w; y: h,1) from the camera `pose`: origin, then direction R [x, y, 1], whose hit
+    parameter is the depth along the optical axis. float32 and elementwise (no matmul): a
+    pixel's ray is bit-identical whatever the window."""
     rot = pose[:3, :3].astype(np.float32)
     # The origins, written as one 12-byte item per ray: 3x faster than rays[..., :3] = eye.
     triplet = np.dtype((np.void, 12))
     rays.view(triplet)[..., 0] = pose[:3, 3].astype(np.float32).view(triplet)[0]
     for i in range(3):
         np.add(rot[i, 0] * x, rot[i, 1] * y + rot[i, 2], out=rays[..., 3 + i])
-    hits = scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=nthreads)
-    t, normal = hits["t_hit"].numpy(), hits["primitive_normals"].numpy()
+
+
+def write_hits(t, normal, x, y, rays, depth, cosine) -> None:
+    """Writes the depth (t where finite) and incidence cosine of one window's hits."""
     # |cos|: the triangle winding of arbitrary meshes is not trusted to point outward. Misses
     # have zero normals, hence cosine 0. |ray| = |[x, y, 1]|.
     dot = np.abs(normal[..., 0] * rays[..., 3] + normal[..., 1] * rays[..., 4]

@@ -11,7 +11,10 @@ Synthetic hypothesis sets of realistic size (default 3000 hypotheses in 100 sets
     target is the lowest of the three final training top-1 values (so all three reach it);
     each method's time to its own final value is printed too. Snapshots every `--every`
     steps (`--dense-every` for dense) are evaluated after training; the time spent taking
-    them is not counted. A short untimed run of each method goes first (warm-up)."""
+    them is not counted. A short untimed run of each method goes first (warm-up).
+(c) One Adam step of the CNN (BCE, n = 64) as `GraspCNN` builds it (max-pool before ReLU,
+    channels-last convolution) against the textbook form (ReLU before max-pool, NCHW), the two
+    taking turns; both compute the same function."""
 
 import argparse
 import copy
@@ -23,6 +26,7 @@ for variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
+from torch import nn  # noqa: E402
 
 from topgrasp import ranking  # noqa: E402
 from topgrasp.evaluate import top1_accuracy  # noqa: E402
@@ -78,6 +82,39 @@ def timed_training(method, x, set_id, y, device, steps, every, args):
         scores = ranking.predict(model, x, device)
         curve.append((seconds, top1_accuracy(scores, set_id, y, threshold=0.0)))
     return curve
+
+
+class TextbookCNN(GraspCNN):
+    """GraspCNN in the textbook form: ReLU before max-pooling, NCHW memory layout."""
+
+    def __init__(self, size: int):
+        super().__init__(size=size)
+        conv, pool, relu, flatten = self.features
+        self.features = nn.Sequential(conv, relu, pool, flatten)
+        self.to(memory_format=torch.contiguous_format)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.head(self.features(x)).squeeze(-1)
+
+
+def step_ms(models: dict, x, device, rounds: int = 5, steps: int = 40) -> dict:
+    """Best milliseconds per Adam step (BCE) of each model, the models taking turns."""
+    batch = torch.from_numpy(x[:64].astype(np.float32)).to(device)
+    target = torch.rand(len(batch), device=device)
+    optimizers = {name: torch.optim.Adam(m.to(device).parameters()) for name, m in models.items()}
+    best = dict.fromkeys(models, float("inf"))
+    for _ in range(rounds + 1):  # the first round warms up
+        for name, model in models.items():
+            start = time.perf_counter()
+            for _ in range(steps):
+                loss = nn.functional.binary_cross_entropy_with_logits(model(batch), target)
+                optimizers[name].zero_grad()
+                loss.backward()
+                optimizers[name].step()
+            if device.type == "cuda":
+                torch.cuda.synchronize()
+            best[name] = min(best[name], (time.perf_counter() - start) / steps * 1e3)
+    return best
 
 
 def time_to(curve, target):
@@ -136,6 +173,17 @@ def main() -> None:
               f"{time_to(curve, final):7.2f} s on, of {curve[-1][0]:7.2f} s trained")
     print(f"    ratio paper / dense {reached['paper'] / reached['dense']:.3f} (target <= 0.5), "
           f"naive / dense {reached['naive'] / reached['dense']:.3f}")
+
+    torch.manual_seed(0)
+    ours, textbook = GraspCNN(size=args.size), TextbookCNN(args.size)
+    textbook.load_state_dict(ours.state_dict())
+    probe = torch.from_numpy(x[:256].astype(np.float32))
+    with torch.no_grad():
+        gap = (ours(probe) - textbook(probe)).abs().max().item()
+    ms = step_ms({"GraspCNN": ours, "textbook": textbook}, x, device)
+    print(f"(c) CNN step: GraspCNN {ms['GraspCNN']:.2f} ms, textbook form {ms['textbook']:.2f} ms,"
+          f" ratio {ms['GraspCNN'] / ms['textbook']:.2f}; same weights, max |score difference| "
+          f"{gap:.1e}")
 
 
 if __name__ == "__main__":

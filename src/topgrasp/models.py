@@ -12,6 +12,10 @@ from torch import nn
 class GraspCNN(nn.Module):
     """conv → ReLU → max-pool → fc → ReLU → fc → ReLU → fc, giving one raw score per template.
 
+    ReLU and max-pooling commute exactly (values and gradients), so the network pools first and
+    ReLU runs on a quarter of the values. With the convolution in channels-last layout a CPU
+    training step takes about two thirds of the textbook form's time (benchmarks/bench_training.py).
+
     Sizes with the defaults (size=32, channels=3, conv_channels=16, kernel=5, pool=2,
     hidden=(128, 64)):
 
@@ -19,8 +23,8 @@ class GraspCNN(nn.Module):
     |-------------|----------------|-----------------------|
     | input       | 3 × 32 × 32    |                       |
     | conv 5×5    | 16 × 28 × 28   | 3·16·25 + 16 = 1,216  |
-    | ReLU        | 16 × 28 × 28   |                       |
     | max-pool 2  | 16 × 14 × 14   |                       |
+    | ReLU        | 16 × 14 × 14   |                       |
     | fc          | 128            | 3136·128 + 128        |
     | ReLU, fc    | 64             | 128·64 + 64           |
     | ReLU, fc    | 1              | 64 + 1                |
@@ -38,9 +42,9 @@ class GraspCNN(nn.Module):
                              f"and pooling {pool}")
         self.features = nn.Sequential(
             nn.Conv2d(channels, conv_channels, kernel),
-            nn.ReLU(),
             nn.MaxPool2d(pool),
-            nn.Flatten(),
+            nn.ReLU(),
+            nn.Flatten(),  # in (channel, row, column) order whatever the memory layout
         )
         self.head = nn.Sequential(
             nn.Linear(conv_channels * side * side, hidden[0]),
@@ -50,7 +54,10 @@ class GraspCNN(nn.Module):
             nn.Linear(hidden[1], 1),
         )
 
+        self.to(memory_format=torch.channels_last)  # the convolution's weights
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = x.contiguous(memory_format=torch.channels_last)
         return self.head(self.features(x)).squeeze(-1)
 
     def probability(self, x: torch.Tensor) -> torch.Tensor:

@@ -21,6 +21,25 @@ def test_scores_and_probability():
     torch.testing.assert_close(model.probability(x), torch.sigmoid(scores))
 
 
+def test_scores_and_gradients_equal_the_textbook_order():
+    # GraspCNN pools before ReLU, in channels-last layout; the textbook network (ReLU, then
+    # pool, NCHW) with the same weights gives the same scores and weight gradients.
+    torch.manual_seed(0)
+    model = GraspCNN()
+    conv, pool, relu, _ = model.features
+    textbook = torch.nn.Sequential(conv, relu, pool, torch.nn.Flatten(), model.head)
+    x = torch.randn(16, 3, 32, 32)
+    ours = model(x)
+    ours.sum().backward()
+    ours_grad = [p.grad.clone() for p in model.parameters()]
+    model.zero_grad()
+    theirs = textbook(x).squeeze(-1)
+    theirs.sum().backward()
+    torch.testing.assert_close(ours, theirs, rtol=1e-6, atol=1e-6)
+    for mine, other in zip(ours_grad, (p.grad for p in model.parameters()), strict=True):
+        torch.testing.assert_close(mine, other, rtol=1e-5, atol=1e-6)
+
+
 def test_too_small():
     with pytest.raises(ValueError):
         GraspCNN(size=4, kernel=5)

@@ -107,17 +107,18 @@ def render_depths(scene, poses, K, width, height, hull=None, nthreads=0):
     for batch in _batches(sizes, RAYS_PER_CAST):
         ends = np.cumsum(sizes[batch])
         rays = np.empty((ends[-1], 6), np.float32)
-        # Each view's block of rays, and of hits, as (h,w,...) arrays.
+        # Each view's block of the rays (and of the hits), as (h,w,...) arrays.
         blocks = [np.s_[end - sizes[i] : end] for i, end in zip(batch, ends, strict=True)]
-        for i, block in zip(batch, blocks, strict=True):
+        view_rays = [rays[b].reshape(*shapes[i], 6) for i, b in zip(batch, blocks, strict=True)]
+        for i, own in zip(batch, view_rays, strict=True):
             _, x, y = window_of(i)
-            fill_rays(poses[i], x, y, rays[block].reshape(*shapes[i], 6))
+            fill_rays(poses[i], x, y, own)
         hits = scene.cast_rays(o3d.core.Tensor.from_numpy(rays), nthreads=nthreads)
         t, normal = hits["t_hit"].numpy(), hits["primitive_normals"].numpy()
-        for i, block in zip(batch, blocks, strict=True):
+        for i, block, own in zip(batch, blocks, view_rays, strict=True):
             window, x, y = window_of(i)
             write_hits(t[block].reshape(shapes[i]), normal[block].reshape(*shapes[i], 3), x, y,
-                       rays[block].reshape(*shapes[i], 6), depth[window], cosine[window])
+                       own, depth[window], cosine[window])
             yield depth, cosine
             depth[window] = 0
             cosine[window] = 0

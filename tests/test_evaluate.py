@@ -37,6 +37,24 @@ def test_threshold_maximizes_top1_against_brute_force(rng):
         assert top1_accuracy(scores, sets, y, tau) == pytest.approx(best)
 
 
+def test_threshold_cannot_cut_inside_a_run_of_tied_scores():
+    # A cut between the two sets scored 2 would count 1/3 + ... but cannot be realized:
+    # the best realizable τ predicts every set negative (2/3).
+    tau = choose_threshold([2.0, 2.0, 3.0], [0, 1, 2], [-1, 1, -1])
+    assert tau >= 3.0
+    assert top1_accuracy([2.0, 2.0, 3.0], [0, 1, 2], [-1, 1, -1], tau) == pytest.approx(2 / 3)
+
+
+def test_threshold_maximizes_top1_with_tied_scores(rng):
+    for _ in range(200):
+        n = int(rng.integers(1, 40))
+        scores = rng.integers(0, 4, n) / 3  # few distinct values: vote fractions tie
+        sets, y = rng.integers(0, 10, n), rng.choice([-1, 1], n)
+        tau = choose_threshold(scores, sets, y)
+        best = max(top1_accuracy(scores, sets, y, t) for t in np.append(scores, -np.inf))
+        assert top1_accuracy(scores, sets, y, tau) == pytest.approx(best)
+
+
 def test_folds_keep_each_object_whole():
     objects = np.array(["a", "a", "b", "c", "c", "c", "d", "e"])
     folds = object_folds(objects, 3, seed=0)

@@ -4,8 +4,8 @@
 - split: objects, never views, go to train or test within each group, seeded and stratified
   by whether the object has any positive grasp;
 - sets: a hypothesis set is the templates of one view of one object whose normal-to-view
-  angle is at most `max_angle_deg`; each hypothesis carries the labels of its two stand-off
-  grasps. Index kinds per set and stand-off (paper Sec. IV): I+ only positives, I− at least
+  angle is at most `max_angle_deg`; each hypothesis carries the labels (y) and robustness
+  (p) of its two stand-off grasps. Index kinds per set and stand-off (paper Sec. IV): I+ only positives, I− at least
   one negative, I+− both (a set in I+− is also in I−).
 Training input: one contiguous float16 array per (group, split), `{group}_{split}.npy`, read
 with one memory map, and a Parquet index `{group}_{split}.parquet` whose row k describes
@@ -53,10 +53,11 @@ def hypothesis_table(index: pd.DataFrame, labels: pd.DataFrame, max_angle_deg: f
     """Template rows within the angle limit, with set ids and both stand-offs' labels."""
     keep = index["angle"] <= np.deg2rad(max_angle_deg)
     table = index[keep].copy()
-    y = labels.set_index(["object", "grasp_id"])["y"]
+    by_grasp = labels.set_index(["object", "grasp_id"])
     for k in (0, 1):
-        table[f"y{k}"] = y.loc[list(zip(table["object"], table[f"grasp_id_{k}"],
-                                        strict=True))].to_numpy()
+        grasps = by_grasp.loc[list(zip(table["object"], table[f"grasp_id_{k}"], strict=True))]
+        table[f"y{k}"] = grasps["y"].to_numpy()
+        table[f"p{k}"] = grasps["p"].to_numpy()  # robustness: how good the grasp is
     table["set"] = table["object"] + "/" + table["view"].astype(str)
     for k in (0, 1):
         positives = (table[f"y{k}"] > 0).groupby(table["set"]).transform("any")
@@ -162,7 +163,7 @@ def write_sets(args) -> None:
             if table is None:
                 rows.append({"group": group, "split": name, "objects": 0})
                 array = np.zeros((0, 3, 1, 1), np.float16)
-                table = pd.DataFrame(columns=["set", "object", "view", "y0", "y1"])
+                table = pd.DataFrame(columns=["set", "object", "view", "y0", "y1", "p0", "p1"])
             else:
                 rows.append(statistics(table, group, name, len(objects)))
             with io.atomic_path(out / f"{group}_{name}.npy") as tmp:

@@ -33,9 +33,11 @@ def top1_accuracy(scores, set_id, y, threshold: float) -> float:
 
 
 def choose_threshold(scores, set_id, y) -> float:
-    """The τ that maximizes top-1 accuracy on these (held-out) scores: every distinct top
-    score is a candidate cut, τ the midpoint between neighbours (ties go to the lowest τ)."""
-    summary = set_summary(scores, set_id, y).sort_values("score")
+    """The τ that maximizes top-1 accuracy on these (held-out) scores. A cut can only fall
+    between two distinct top scores (sets that share a top score are all predicted positive
+    or all negative), so the candidates are those gaps, τ their midpoint, plus one τ below
+    and one above every score; ties between candidates go to the lowest τ."""
+    summary = set_summary(scores, set_id, y).sort_values("score", kind="stable")
     if len(summary) == 0:
         return 0.0
     top = summary["score"].to_numpy()
@@ -43,9 +45,14 @@ def choose_threshold(scores, set_id, y) -> float:
     positive_right = np.cumsum(summary["top_positive"].to_numpy()[::-1])[::-1]
     negative_left = np.concatenate([[0], np.cumsum(~summary["has_positive"].to_numpy())])
     correct = np.append(positive_right, 0) + negative_left  # k = 0 .. len (all negative)
-    k = int(np.argmax(correct))
-    cuts = np.concatenate([[top[0] - 1.0], (top[1:] + top[:-1]) / 2, [top[-1] + 1.0]])
-    return float(cuts[k])
+    # Realizable cuts: k = 0, the first set of every run of equal top scores, and k = len.
+    starts = np.flatnonzero(np.concatenate([[True], top[1:] != top[:-1], [True]]))
+    k = int(starts[np.argmax(correct[starts])])
+    if k == 0:
+        return float(top[0] - 1.0)
+    if k == len(top):
+        return float(top[-1] + 1.0)
+    return float((top[k - 1] + top[k]) / 2)
 
 
 def object_folds(objects, folds: int, seed: int) -> np.ndarray:

@@ -58,5 +58,6 @@ def method_config(method):
 
 TRAINING_METRICS = expand(
     "results/metrics/{method}/{group}_standoff{standoff}_seed{seed}.json",
-    method=METHODS, group=GROUPS, standoff=[0, 1], seed=config["training"]["seeds"],
+    method=METHODS, group=GROUPS, standoff=config["training"]["standoffs"],
+    seed=config["training"]["seeds"],
 )

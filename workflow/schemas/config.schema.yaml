@@ -247,6 +247,13 @@ properties:
         minItems: 1
         default: [0]
         description: Every (method, group, stand-off) is trained once per seed; tables show mean and spread.
+      standoffs:
+        type: array
+        items: {type: integer, enum: [0, 1], description: "0: the near stand-off, 1: the far one."}
+        minItems: 1
+        uniqueItems: true
+        default: [0, 1]
+        description: The stand-offs whose labels are trained and tabled (Table 5 is stand-off 0).
       device: {type: string, enum: [auto, cpu, cuda], default: auto,
                description: "auto: CUDA when a GPU is present, else CPU."}
       threads: {type: integer, minimum: 1, default: 1, description: Threads per training job.}

@@ -1,0 +1,14 @@
+# A study that decides: at least 12 test objects and 150 test sets in every group, three
+# training seeds, within 2 hours of `snakemake -j2 all --configfile config/study.yaml` on a
+# 2-core machine. Same per-object data as the default config (views, grasps, trials), five
+# times the objects; only stand-off 0 (Table 5's) is trained.
+seed: 0
+sources:
+  random_urdfs: 111
+  named: [duck, teddy, bunny, mug, torus, soccerball, lego, concave_box, shape_sorter]
+  bottles: 40
+split:
+  test_fraction: 0.35
+training:
+  seeds: [0, 1, 2]
+  standoffs: [0]

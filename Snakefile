@@ -38,6 +38,7 @@ include: "workflow/rules/simulate.smk"
 include: "workflow/rules/templates.smk"
 include: "workflow/rules/dataset.smk"
 include: "workflow/rules/train.smk"
+include: "workflow/rules/evaluate.smk"
 include: "workflow/rules/report.smk"
 
 
@@ -66,6 +67,5 @@ rule all:
         "results/catalog.csv",
         DATA_OUTPUTS,
         "results/dataset/stats.csv",
-        "results/table5.md",
-        "results/fig6.png",
+        rules.report.output,
     default_target: True

@@ -44,12 +44,15 @@ def test_sets_kinds_and_angle_limit():
     })
     labels = pd.DataFrame({"object": ["a"] * 6 + ["b"] * 4,
                            "grasp_id": [0, 1, 2, 3, 4, 5, 0, 1, 2, 3],
-                           "y": [1, -1, -1, -1, 1, 1, 1, 1, 1, -1]})
+                           "y": [1, -1, -1, -1, 1, 1, 1, 1, 1, -1],
+                           "p": [1.0, 0.2, 0.4, np.nan, 0.95, 1.0, 1.0, 0.92, 1.0, 0.0]})
     table, keep = hypothesis_table(index, labels, max_angle_deg=70)
     assert keep.tolist() == [True, True, False, True, True, True, True]
     assert table["set"].tolist() == ["a/0", "a/0", "a/1", "a/1", "b/0", "b/0"]
     assert table["y0"].tolist() == [1, -1, 1, -1, 1, 1]
     assert table["y1"].tolist() == [-1, -1, -1, -1, 1, -1]
+    assert table["p0"].tolist() == [1.0, 0.4, 1.0, 0.4, 1.0, 1.0]  # robustness rides along
+    assert table["p1"].fillna(-1).tolist() == [0.2, -1, 0.2, -1, 0.92, 0.0]
     assert table.drop_duplicates("set")["kind0"].tolist() == ["+-", "+-", "+"]
     assert table.drop_duplicates("set")["kind1"].tolist() == ["-", "-", "+-"]
     stats = statistics(table, "small", "train", objects=2)

@@ -2,9 +2,19 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from topgrasp.evaluate import choose_threshold, object_folds, set_summary, top1_accuracy
+from topgrasp import intervals
+from topgrasp.evaluate import (
+    choose_threshold,
+    correct_sets,
+    object_folds,
+    per_set,
+    score_file_sets,
+    set_summary,
+    summarize,
+    top1_accuracy,
+)
 from topgrasp.forest import ProbeForest
-from topgrasp.report import markdown, table5
+from topgrasp.report import markdown, metrics_table, table5
 
 # Three sets: 0 has its positive on top, 1 has no positive, 2 has a negative on top of a
 # positive (never correct: predicted positive is wrong, predicted negative misses a positive).
@@ -28,13 +38,19 @@ def test_ties_take_the_first_hypothesis():
     assert top1_accuracy([0.5, 0.5], [0, 0], [-1, 1], 0.0) == 0.0
 
 
+def assert_threshold_is_best(scores, sets, y):
+    """τ reaches the best top-1 of every realizable cut: τ at each score, and below all."""
+    summary = set_summary(scores, sets, y)
+    tau = choose_threshold(scores, sets, y)
+    best = max(correct_sets(summary, t).mean() for t in np.append(scores, -np.inf))
+    assert correct_sets(summary, tau).mean() == pytest.approx(best)
+
+
 def test_threshold_maximizes_top1_against_brute_force(rng):
     for _ in range(20):
         n = 60
         scores, sets, y = rng.normal(size=n), rng.integers(0, 12, n), rng.choice([-1, 1], n)
-        tau = choose_threshold(scores, sets, y)
-        best = max(top1_accuracy(scores, sets, y, t) for t in np.append(scores, -np.inf))
-        assert top1_accuracy(scores, sets, y, tau) == pytest.approx(best)
+        assert_threshold_is_best(scores, sets, y)
 
 
 def test_threshold_cannot_cut_inside_a_run_of_tied_scores():
@@ -50,9 +66,7 @@ def test_threshold_maximizes_top1_with_tied_scores(rng):
         n = int(rng.integers(1, 40))
         scores = rng.integers(0, 4, n) / 3  # few distinct values: vote fractions tie
         sets, y = rng.integers(0, 10, n), rng.choice([-1, 1], n)
-        tau = choose_threshold(scores, sets, y)
-        best = max(top1_accuracy(scores, sets, y, t) for t in np.append(scores, -np.inf))
-        assert top1_accuracy(scores, sets, y, tau) == pytest.approx(best)
+        assert_threshold_is_best(scores, sets, y)
 
 
 def test_folds_keep_each_object_whole():
@@ -72,18 +86,132 @@ def test_forest_learns_a_probe_visible_pattern(rng):
     assert ((scores > 0.5) == (y[150:] > 0)).mean() > 0.95
 
 
-def test_table5_cells_mean_spread_and_na():
-    results = pd.DataFrame([
-        {"method": m, "group": "bottles", "standoff": 0, "seed": s, "top1": v}
-        for m, s, v in [("forest", 0, 0.8), ("forest", 1, 0.6), ("cnn", 0, 0.7),
-                        ("ranking", 0, 0.9)]])
-    stats = pd.DataFrame({"group": ["bottles", "small"], "split": ["test", "test"],
-                          "data_ratio": [0.13, 0.2], "data_ratio_standoff1": [0.1, 0.2]})
-    frame = table5(results, stats, standoff=0)
-    assert list(frame.index) == ["data ratio", "Forest", "CNN", "OURS"]
-    assert list(frame.columns) == ["Bottles", "Small", "Medium", "Large"]
-    assert frame.loc["Forest", "Bottles"] == "0.70 ± 0.14"
-    assert frame.loc["OURS", "Bottles"] == "0.90"
-    assert frame.loc["data ratio", "Small"] == "0.20"
+def test_per_set_metrics_by_hand():
+    # Set a: ranked 0.9 (+, p 1.0), 0.5 (−, p 0.2), 0.1 (+, p 0.95). Set b: two negatives,
+    # one without a valid trial (p NaN counts as 0).
+    rows = pd.DataFrame({"set": ["a", "a", "a", "b", "b"], "object": ["o", "o", "o", "q", "q"],
+                         "grasp_id": [1, 2, 3, 4, 5], "score": [0.1, 0.9, 0.5, 0.3, 0.4],
+                         "y": [1, 1, -1, -1, -1], "p": [0.95, 1.0, 0.2, 0.5, np.nan]})
+    sets = per_set(rows, threshold=0.35, max_k=5).set_index("set")
+    assert sets.loc["a", "top_grasp"] == 2 and sets.loc["b", "top_grasp"] == 5
+    assert sets["top1"].tolist() == [1.0, 0.0]  # b: its top (0.4) passes τ but is negative
+    assert sets.loc["a", "top1_with_positive"] == 1.0 and np.isnan(sets.loc["b",
+                                                                         "top1_with_positive"])
+    assert sets["top_p"].tolist() == [1.0, 0.0]
+    assert sets["oracle_p"].tolist() == [1.0, 0.5]
+    assert sets["random_p"].tolist() == pytest.approx([(0.95 + 1.0 + 0.2) / 3, 0.25])
+    assert [sets.loc["a", f"precision_at_{k}"] for k in range(1, 6)] == pytest.approx(
+        [1, 1 / 2, 2 / 3, 2 / 3, 2 / 3])  # k beyond the set's size: the whole set
+    assert sets.loc["b", "precision_at_3"] == 0.0
+    assert sets["always_negative"].tolist() == [0.0, 1.0]
+
+
+def test_bootstrap_of_one_object_has_zero_width():
+    sets = pd.DataFrame({"seed": 0, "object": "o", "top1": [1.0, 0.0, 1.0, 1.0]})
+    weights = intervals.object_weights(1, 500, seed=0)
+    point, resampled = intervals.seed_mean(sets, "top1", np.array(["o"]), weights)
+    assert point == 0.75
+    assert intervals.percentile_interval(resampled, 0.95) == (0.75, 0.75)
+
+
+def test_bootstrap_interval_covers_objects_that_disagree():
+    sets = pd.DataFrame({"seed": 0, "object": ["good"] * 4 + ["bad"] * 4,
+                         "top1": [1.0] * 4 + [0.0] * 4})
+    objects = np.array(["bad", "good"])
+    point, resampled = intervals.seed_mean(sets, "top1", objects,
+                                           intervals.object_weights(2, 2000, seed=0))
+    low, high = intervals.percentile_interval(resampled, 0.95)
+    assert point == 0.5 and low == 0.0 and high == 1.0
+    assert set(np.unique(resampled)) == {0.0, 0.5, 1.0}  # both, or one object twice
+
+
+def test_seeds_are_averaged_and_objects_weigh_by_their_sets():
+    sets = pd.DataFrame({"seed": [0, 0, 0, 1, 1, 1], "object": ["a", "a", "b"] * 2,
+                         "top1": [1.0, 1.0, 0.0, 0.0, 0.0, 0.0]})
+    point, resampled = intervals.seed_mean(sets, "top1", np.array(["a", "b"]), np.ones((1, 2)))
+    assert point == pytest.approx((2 / 3 + 0) / 2) and resampled[0] == pytest.approx(point)
+
+
+def evaluated_sets(values: dict) -> pd.DataFrame:
+    """Per-set rows of methods → top-1 of each set, two objects of two sets each."""
+    rows = []
+    for method, top1 in values.items():
+        for k, correct in enumerate(top1):
+            rows.append({"method": method, "group": "small", "standoff": 0, "seed": 0,
+                         "split": "test", "set": f"o{k // 2}/{k}", "object": f"o{k // 2}",
+                         "top1": correct, "top1_with_positive": correct, "top_p": 0.5,
+                         "oracle_p": 1.0, "random_p": 0.3, "always_negative": 0.25,
+                         "has_positive": 0.75, "precision_at_1": correct})
+    return pd.DataFrame(rows)
+
+
+def test_paired_difference_is_the_difference_of_means_without_resampling():
+    sets = evaluated_sets({"ranking": [1, 1, 1, 0], "cnn": [1, 0, 0, 0], "forest": [1, 1, 0, 0]})
+    settings = {"bootstrap": 1, "confidence": 0.95, "precision_at": 1}
+    summary, differences = summarize(sets, settings, seed=0)
+    top1 = summary[summary["metric"] == "top1"].set_index("method")["value"]
+    assert top1.to_dict() == {"cnn": 0.25, "forest": 0.5, "ranking": 0.75}
+    (row,) = differences.itertuples()
+    assert row.baseline == "forest" and row.difference == pytest.approx(0.25)
+    weights = np.ones((1, 2))  # the sample itself: a paired difference of the means
+    objects = np.array(["o0", "o1"])
+    ours = intervals.seed_mean(sets[sets["method"] == "ranking"], "top1", objects, weights)
+    base = intervals.seed_mean(sets[sets["method"] == "forest"], "top1", objects, weights)
+    assert (ours[1] - base[1])[0] == pytest.approx(row.difference)
+
+
+def test_paired_interval_cancels_what_objects_share():
+    # Objects differ a lot (good ones and bad ones), but ranking is better by one set of
+    # three on every object: every paired resample gives exactly +1/3.
+    values = {"ranking": {"good": [1, 1, 1], "bad": [1, 0, 0]},
+              "forest": {"good": [1, 1, 0], "bad": [0, 0, 0]}}
+    rows = [{"method": method, "group": "large", "standoff": 0, "seed": 0, "split": "test",
+             "set": f"{kind}{pair}/{k}", "object": f"{kind}{pair}", "top1": v}
+            for method, kinds in values.items() for kind, sets in kinds.items()
+            for pair in range(3) for k, v in enumerate(sets)]
+    sets = pd.DataFrame(rows)
+    for column in ("top1_with_positive", "top_p", "oracle_p", "random_p", "always_negative",
+                   "has_positive", "precision_at_1"):
+        sets[column] = 0.0
+    summary, differences = summarize(sets, {"bootstrap": 2000, "confidence": 0.95,
+                                            "precision_at": 1}, seed=0)
+    (row,) = differences.itertuples()
+    assert row.low == pytest.approx(1 / 3) and row.high == pytest.approx(1 / 3)
+    ours = summary[(summary["method"] == "ranking") & (summary["metric"] == "top1")].iloc[0]
+    assert ours.high - ours.low > 0.3  # unpaired, the objects' spread shows
+
+
+def test_kept_scores_give_tau_from_training_rows_only():
+    scores = pd.DataFrame({
+        "method": "cnn", "group": "small", "standoff": 0, "seed": 0,
+        "split": ["train"] * 4 + ["test"] * 2, "set": ["a", "a", "b", "b", "c", "c"],
+        "object": ["o", "o", "q", "q", "r", "r"], "grasp_id": range(6),
+        "y": [1, -1, -1, -1, 1, -1], "p": [1.0, 0.0, 0.1, 0.2, 1.0, 0.0],
+        "score": [0.8, 0.2, 0.5, 0.4, 0.3, 0.1], "fold": [0, 0, 1, 1, -1, -1]})
+    sets = score_file_sets(scores, max_k=2)
+    assert sets["tau"].nunique() == 1
+    tau = sets["tau"].iloc[0]
+    assert 0.5 <= tau < 0.8  # set a (0.8, positive) above, set b (0.5, no positive) below
+    test = sets[sets["split"] == "test"]
+    assert test["set"].tolist() == ["c"] and test["top1"].tolist() == [0.0]  # 0.3 < τ
+
+
+def test_table5_and_metrics_table_show_intervals_and_the_data_rows():
+    sets = evaluated_sets({"ranking": [1, 1, 1, 0], "cnn": [1, 0, 0, 0], "forest": [1, 1, 0, 0]})
+    summary, differences = summarize(sets, {"bootstrap": 200, "confidence": 0.95,
+                                            "precision_at": 1}, seed=0)
+    stats = pd.DataFrame({"group": ["small"], "split": ["test"], "data_ratio": [0.2],
+                          "data_ratio_standoff1": [0.1]})
+    frame = table5(summary, differences, stats, standoff=0)
+    assert list(frame.index) == ["data ratio", "Forest", "CNN", "OURS", "OURS − best baseline",
+                                 "always negative", "sets with a positive"]
+    assert frame.loc["OURS", "Small"].startswith("0.75 [")
+    assert frame.loc["OURS − best baseline", "Small"].startswith("+0.25 [")
+    assert frame.loc["OURS − best baseline", "Small"].endswith("vs Forest")
+    assert frame.loc["sets with a positive", "Small"] == "3 of 4"
+    assert frame.loc["always negative", "Small"].startswith("0.25")
     assert frame.loc["CNN", "Medium"] == "n/a" and frame.loc["data ratio", "Large"] == "n/a"
-    assert "| **OURS** | 0.90 | n/a | n/a | n/a |" in markdown(frame, "t")
+    assert "| **data ratio** | n/a | 0.20 | n/a | n/a |" in markdown(frame, "t")
+    table = metrics_table(summary, max_k=1).set_index(["group", "method"])
+    assert table.loc[("small", "oracle"), "mean p of the pick"] == "1.00 [1.00, 1.00]"
+    assert table.loc[("small", "OURS"), "P@1"].startswith("0.75")

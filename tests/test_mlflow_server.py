@@ -71,11 +71,11 @@ def test_runs_metrics_and_artifacts_are_served(server):
     children = {r["info"]["run_name"]: r for r in runs if r is not parents[0]}
     assert {tags(r)["rule"] for r in children.values()} >= {
         "preprocess", "render", "grasps", "simulate", "templates", "catalog", "binarize",
-        "split", "sets", "train", "report"}
+        "split", "sets", "train", "evaluate", "report"}
 
     ranking = next(r for name, r in children.items() if name.startswith("train/ranking/"))
     metrics = {m["key"] for m in ranking["data"]["metrics"]}
-    assert {"top1", "tau", "loss"} <= metrics
+    assert {"cv_top1", "tau", "loss"} <= metrics
     history = get(server, "metrics/get-history", run_id=ranking["info"]["run_id"],
                   metric_key="loss")["metrics"]
     assert len(history) > 1  # the per-step loss curve

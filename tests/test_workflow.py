@@ -2,6 +2,7 @@
 config/smoke.yaml and its reproducibility. Runs real `snakemake` in temporary directories."""
 
 import importlib.util
+import json
 import re
 import subprocess
 import sys
@@ -75,7 +76,8 @@ def test_rulegraph_picture_is_in_step_with_the_workflow(tmp_path):
 
 PER_OBJECT_RULES = ("preprocess", "render", "grasps", "simulate", "templates")
 DATA_FILES = ["results/catalog.csv", "results/grasps/*.parquet", "results/labels/*.parquet"]
-REPRODUCED = [*DATA_FILES, "results/table5.csv", "results/table5_standoff1.csv"]
+REPRODUCED = [*DATA_FILES, "results/table5.csv", "results/table5_standoff1.csv",
+              "results/evaluation/summary.csv", "results/metrics_table.csv"]
 
 
 @pytest.mark.slow
@@ -131,7 +133,19 @@ def test_smoke_run_logs_exactly_one_child_run_per_job(smoke_runs):
     sets = by_name["sets"]
     assert "bottles/train/data_ratio" in sets.data.metrics
     assert [a.path for a in client.list_artifacts(sets.info.run_id)] == ["stats.csv"]
-    assert len(jobs) == 11 and jobs["train"] == 3 * 4 * 2  # rules; methods x groups x stand-offs
+    assert len(jobs) == 12 and jobs["train"] == 3 * 4 * 2  # rules; methods x groups x stand-offs
+    evaluate = by_name["evaluate"].data.metrics
+    assert {"top1/ranking/small/standoff0", "top1/ranking/small/standoff0/low",
+            "precision_at_5/forest/large/standoff1/high"} <= set(evaluate)
+    train = by_name["train/ranking/small/0/0"].data
+    assert {"tau", "cv_top1"} <= set(train.metrics) and "seed" not in train.metrics
+    assert train.params["seed"] == "0" and train.params["standoff"] == "0"
+    # The invocation's parent run holds the headline numbers, to compare invocations.
+    headline = parents[0].data.metrics
+    for group in ("bottles", "small", "medium", "large"):
+        for method in ("forest", "cnn", "ranking"):
+            assert {f"top1/{method}/{group}", f"top1/{method}/{group}/low"} <= set(headline)
+    assert headline["top1/ranking/small"] == pytest.approx(evaluate["top1/ranking/small/standoff0"])
 
 
 @pytest.mark.slow
@@ -151,22 +165,44 @@ def test_smoke_run_writes_training_arrays_and_statistics(smoke_runs):
 
 
 @pytest.mark.slow
-def test_smoke_run_writes_table5_and_fig6(smoke_runs):
+def test_smoke_run_writes_table5_metrics_and_figures(smoke_runs):
     results = smoke_runs[0] / "results"
-    for name in ("table5.csv", "table5.md", "table5.png", "table5_standoff1.md", "fig6.png"):
+    for name in ("table5.csv", "table5.md", "table5.png", "table5_standoff1.md", "fig6.png",
+                 "table5_intervals.png", "metrics_table.csv", "metrics_table.md"):
         assert (results / name).stat().st_size > 0, name
     table = pd.read_csv(results / "table5.csv", index_col=0)
-    assert list(table.index) == ["data ratio", "Forest", "CNN", "OURS"]
+    assert list(table.index) == ["data ratio", "Forest", "CNN", "OURS", "OURS − best baseline",
+                                 "always negative", "sets with a positive"]
     assert list(table.columns) == ["Bottles", "Small", "Medium", "Large"]
     assert table.loc["data ratio"].ne("n/a").all()  # every group has test objects
+    assert table.loc["OURS"].str.fullmatch(r"\d\.\d\d \[\d\.\d\d, \d\.\d\d\]|n/a").all()
+
+
+@pytest.mark.slow
+def test_kept_scores_cover_every_hypothesis_and_evaluate_recomputes_tau(smoke_runs):
+    results = smoke_runs[0] / "results"
+    scores = pd.read_parquet(results / "scores" / "ranking" / "small_standoff0_seed0.parquet")
+    for split in ("train", "test"):
+        index = pd.read_parquet(results / "dataset" / f"small_{split}.parquet")
+        mine = scores[scores["split"] == split]
+        assert mine["set"].tolist() == index["set"].tolist()
+        assert mine["y"].tolist() == index["y0"].tolist()
+        assert np.allclose(mine["p"], index["p0"], equal_nan=True)
+    assert (scores.loc[scores["split"] == "test", "fold"] == -1).all()
+    model_tau = json.loads((results / "metrics" / "ranking" /
+                            "small_standoff0_seed0.json").read_text())["tau"]
+    sets = pd.read_parquet(results / "evaluation" / "sets.parquet")
+    mine = sets[(sets["method"] == "ranking") & (sets["group"] == "small")
+                & (sets["standoff"] == 0)]
+    assert mine["tau"].unique().tolist() == [model_tau]
 
 
 @pytest.mark.slow
 def test_snakemake_report_holds_the_results_with_captions(smoke_runs):
     snakemake(smoke_runs[0], "--report", "results/report.html")
     html = (smoke_runs[0] / "results" / "report.html").read_text()
-    for name in ("table5.png", "table5_standoff1.png", "fig6.png", "stats.csv",
-                 "templates_duck.png"):
+    for name in ("table5.png", "table5_standoff1.png", "table5_intervals.png", "fig6.png",
+                 "stats.csv", "summary.csv", "templates_duck.png"):
         assert name in html, name
     for caption in ("The paper's Table 5 for this run", "The paper's Fig. 6",
                     "Dataset statistics per group and split", "A few local shape templates"):
@@ -189,7 +225,7 @@ def jobs_to_run(workdir, **overrides) -> Counter:
 def test_label_threshold_reruns_binarize_onward_never_the_simulation(smoke_runs):
     assert jobs_to_run(smoke_runs[0]) == Counter()
     rerun = jobs_to_run(smoke_runs[0], labels={"threshold": 0.5})
-    assert set(rerun) == {"binarize", "split", "sets", "train", "report", "all"}
+    assert set(rerun) == {"binarize", "split", "sets", "train", "evaluate", "report", "all"}
 
 
 @pytest.mark.slow
@@ -198,13 +234,21 @@ def test_ranking_learning_rate_reruns_only_ranking_training_and_the_tables(smoke
     training = config["training"]
     training["ranking"] = {**training.get("ranking", {}), "lr": 0.005}
     rerun = jobs_to_run(smoke_runs[0], training=training)
-    assert rerun == Counter({"train": 4 * 2, "report": 1, "all": 1})  # groups x stand-offs
+    # groups x stand-offs
+    assert rerun == Counter({"train": 4 * 2, "evaluate": 1, "report": 1, "all": 1})
+
+
+@pytest.mark.slow
+def test_an_evaluation_setting_reruns_evaluate_and_report_never_training(smoke_runs):
+    for change in ({"precision_at": 3}, {"bootstrap": 500}):
+        rerun = jobs_to_run(smoke_runs[0], evaluation=change)
+        assert rerun == Counter({"evaluate": 1, "report": 1, "all": 1}), change
 
 
 @pytest.mark.slow
 def test_number_of_views_reruns_rendering_onward_not_meshes_or_simulation(smoke_runs):
     rerun = jobs_to_run(smoke_runs[0], views={"count": 4})
-    assert set(rerun) == {"render", "templates", "sets", "train", "report", "all"}
+    assert set(rerun) == {"render", "templates", "sets", "train", "evaluate", "report", "all"}
     assert rerun["render"] == 8
 
 

@@ -18,6 +18,7 @@ STAGES = {
     "templates": "templates",
     "dataset": "dataset",
     "train": "train",
+    "evaluate": "evaluate",
     "report": "report",
     "predict": "predict",
 }

@@ -5,8 +5,8 @@
   by whether the object has any positive grasp;
 - sets: a hypothesis set is the templates of one view of one object whose normal-to-view
   angle is at most `max_angle_deg`; each hypothesis carries the labels (y) and robustness
-  (p) of its two stand-off grasps. Index kinds per set and stand-off (paper Sec. IV): I+ only positives, I− at least
-  one negative, I+− both (a set in I+− is also in I−).
+  (p) of its two stand-off grasps. Index kinds per set and stand-off (paper Sec. IV): I+ only
+  positives, I− at least one negative, I+− both (a set in I+− is also in I−).
 Training input: one contiguous float16 array per (group, split), `{group}_{split}.npy`, read
 with one memory map, and a Parquet index `{group}_{split}.parquet` whose row k describes
 array row k."""

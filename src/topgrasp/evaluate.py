@@ -1,35 +1,59 @@
-"""Top-1 evaluation (paper Sec. VI-C, caption of Fig. 5) and the cross-validated threshold τ.
+"""The evaluate stage: every number of the tables, computed from the scores `train` kept.
 
-In every set the highest-scoring hypothesis is taken; it is predicted positive when its score
-exceeds τ. A set counts as correct when its top hypothesis is predicted positive and is
-labelled positive, or is predicted negative and the set has no positive at all.
-Top-1 accuracy = correct sets / sets."""
+Top-1 (paper Sec. VI-C, caption of Fig. 5): in every set the highest-scoring hypothesis is
+taken (the first one on ties); it is predicted positive when its score exceeds τ. A set counts
+as correct when its top hypothesis is predicted positive and is labelled positive, or is
+predicted negative and the set has no positive at all. Top-1 accuracy = correct sets / sets.
+τ maximizes top-1 over the out-of-fold scores of the training objects (`choose_threshold`).
+
+Beside top-1, per test set: top-1 on the sets that hold a positive, the robustness p of the
+top-ranked grasp (with the set's best p, an oracle, and its mean p, a random pick), and
+precision@k (the share of positives among the k top-ranked). Each metric is a mean over sets,
+averaged over seeds, with a bootstrap interval over test objects (topgrasp.intervals).
+docs/learning.md defines every column."""
+
+import json
 
 import numpy as np
 import pandas as pd
 
+from topgrasp import intervals, io, tracking
 
-def set_summary(scores, set_id, y) -> pd.DataFrame:
-    """Per set: the top score, the label of the top hypothesis (first one on ties) and whether
-    the set has any positive."""
+OURS, BASELINES = "ranking", ("forest", "cnn")  # the rows of the paper's Table 5
+# Per-set columns that are averaged into metrics; precision@k columns are added by k.
+SET_METRICS = ("top1", "top1_with_positive", "top_p", "oracle_p", "random_p",
+               "always_negative", "has_positive")
+
+
+def ranked(scores, set_id, y) -> pd.DataFrame:
+    """Hypotheses sorted by set, then score (highest first; the earlier row wins ties), with
+    their row number `order`."""
     table = pd.DataFrame({"set": np.asarray(set_id), "score": np.asarray(scores, dtype=float),
                           "y": np.asarray(y)})
     table["order"] = np.arange(len(table))
-    top = table.sort_values(["set", "score", "order"], ascending=[True, False, True],
-                            kind="stable").drop_duplicates("set")
+    return table.sort_values(["set", "score", "order"], ascending=[True, False, True],
+                             kind="stable")
+
+
+def set_summary(scores, set_id, y) -> pd.DataFrame:
+    """Per set: the top score, whether the top hypothesis is positive and whether the set has
+    any positive."""
+    table = ranked(scores, set_id, y)
+    top = table.drop_duplicates("set")
     has_positive = (table["y"] > 0).groupby(table["set"]).any()
     return pd.DataFrame({"score": top["score"].to_numpy(), "top_positive": top["y"].to_numpy() > 0,
                          "has_positive": has_positive.loc[top["set"]].to_numpy()},
                         index=top["set"].to_numpy())
 
 
+def correct_sets(summary: pd.DataFrame, threshold: float) -> np.ndarray:
+    predicted = summary["score"].to_numpy() > threshold
+    return np.where(predicted, summary["top_positive"], ~summary["has_positive"])
+
+
 def top1_accuracy(scores, set_id, y, threshold: float) -> float:
     summary = set_summary(scores, set_id, y)
-    if len(summary) == 0:
-        return float("nan")
-    predicted = summary["score"] > threshold
-    correct = np.where(predicted, summary["top_positive"], ~summary["has_positive"])
-    return float(np.mean(correct))
+    return float(np.mean(correct_sets(summary, threshold))) if len(summary) else float("nan")
 
 
 def choose_threshold(scores, set_id, y) -> float:
@@ -61,3 +85,129 @@ def object_folds(objects, folds: int, seed: int) -> np.ndarray:
     order = np.random.default_rng(seed).permutation(len(names))
     fold_of = dict(zip(names[order], np.arange(len(names)) % folds, strict=True))
     return np.array([fold_of[o] for o in objects])
+
+
+def per_set(rows: pd.DataFrame, threshold: float, max_k: int) -> pd.DataFrame:
+    """One row per set of `rows` (columns set, object, grasp_id, score, y, p): its object,
+    size, top-ranked grasp and every per-set metric at threshold τ. A grasp without a valid
+    trial (p NaN) counts as p = 0, as binarize counts it negative."""
+    table = ranked(rows["score"], rows["set"], rows["y"])
+    table["rank"] = table.groupby("set", sort=False).cumcount()
+    for column in ("object", "grasp_id", "p"):
+        table[column] = rows[column].to_numpy()[table["order"].to_numpy()]
+    table["p"] = table["p"].fillna(0.0)
+    table["positive"] = table["y"] > 0
+    table["hits"] = table.groupby("set", sort=False)["positive"].cumsum()
+    sets = table.groupby("set", sort=True)
+    top = table[table["rank"] == 0].set_index("set").sort_index()
+    out = pd.DataFrame({"object": top["object"], "size": sets.size(),
+                        "top_grasp": top["grasp_id"], "top_score": top["score"],
+                        "top_y": top["y"], "top_p": top["p"], "oracle_p": sets["p"].max(),
+                        "random_p": sets["p"].mean(), "has_positive": sets["positive"].any()})
+    out["predicted"] = out["top_score"] > threshold
+    out["top1"] = np.where(out["predicted"], out["top_y"] > 0, ~out["has_positive"])
+    # Only defined on the sets with a positive: NaN elsewhere, so means leave them out.
+    out["top1_with_positive"] = out["top1"].where(out["has_positive"])
+    out["always_negative"] = ~out["has_positive"]
+    size = table["set"].map(out["size"])
+    for k in range(1, max_k + 1):  # a set smaller than k: its whole size is the denominator
+        last = table[table["rank"] == np.minimum(k, size) - 1].set_index("set")
+        out[f"precision_at_{k}"] = last["hits"] / np.minimum(k, out["size"])
+    return out.reset_index(names="set").astype({c: float for c in SET_METRICS})
+
+
+def score_file_sets(scores: pd.DataFrame, max_k: int) -> pd.DataFrame:
+    """The per-set table of one training job's kept scores: τ from its out-of-fold training
+    scores, then every test set (split "test") and every training set (split "train", the
+    cross-validation's view of the same metrics)."""
+    train = scores[scores["split"] == "train"]
+    tau = choose_threshold(train["score"], train["set"], train["y"])
+    parts = [per_set(scores[scores["split"] == name], tau, max_k).assign(split=name)
+             for name in ("train", "test") if (scores["split"] == name).any()]
+    if not parts:
+        return pd.DataFrame()
+    first = scores.iloc[0]
+    keys = {key: first[key] for key in ("method", "group", "standoff", "seed")}
+    return pd.concat(parts, ignore_index=True).assign(**keys, tau=tau)
+
+
+def metric_names(max_k: int) -> list[str]:
+    return [*SET_METRICS, *(f"precision_at_{k}" for k in range(1, max_k + 1))]
+
+
+def summarize(sets: pd.DataFrame, settings: dict, seed: int):
+    """Per (group, stand-off, method, metric) on the test sets: the mean over seeds and its
+    bootstrap interval over test objects; and per (group, stand-off) OURS − best baseline
+    in top-1 with a paired interval (the same resampled objects for every method)."""
+    names, summary, differences = metric_names(settings["precision_at"]), [], []
+    test = sets[sets["split"] == "test"]
+    for (group, standoff), part in test.groupby(["group", "standoff"], sort=True):
+        objects = np.sort(part["object"].unique())
+        weights = intervals.object_weights(len(objects), settings["bootstrap"], seed)
+        samples = {}
+        for method, mine in part.groupby("method", sort=True):
+            for name in names:
+                point, resampled = intervals.seed_mean(mine, name, objects, weights)
+                samples[method, name] = point, resampled
+                low, high = intervals.percentile_interval(resampled, settings["confidence"])
+                summary.append({"group": group, "standoff": standoff, "method": method,
+                                "metric": name, "value": point, "low": low, "high": high,
+                                "seeds": mine["seed"].nunique(), "objects": len(objects),
+                                "sets": mine["set"].nunique()})
+        baselines = [b for b in BASELINES if np.isfinite(samples.get((b, "top1"), (np.nan,))[0])]
+        if (OURS, "top1") in samples and baselines:
+            best = max(baselines, key=lambda b: samples[b, "top1"][0])
+            ours, base = samples[OURS, "top1"], samples[best, "top1"]
+            low, high = intervals.percentile_interval(ours[1] - base[1], settings["confidence"])
+            differences.append({"group": group, "standoff": standoff, "method": OURS,
+                                "baseline": best, "difference": ours[0] - base[0],
+                                "low": low, "high": high})
+    columns = ["group", "standoff", "method", "baseline", "difference", "low", "high"]
+    return pd.DataFrame(summary), pd.DataFrame(differences, columns=columns)
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--scores", nargs="+", required=True, help="kept scores of each job")
+    parser.add_argument("--sets", required=True, help="per-set table to write (Parquet)")
+    parser.add_argument("--summary", required=True, help="metrics with intervals (CSV)")
+    parser.add_argument("--differences", required=True, help="OURS − best baseline (CSV)")
+
+
+def summary_metrics(summary: pd.DataFrame, differences: pd.DataFrame) -> dict:
+    """What the invocation's parent run shows: top-1 of every method and group with its
+    interval, and OURS − best baseline; stand-off 1 under a `/standoff1` suffix."""
+    metrics = {}
+    for row in summary[summary["metric"] == "top1"].itertuples():
+        key = f"top1/{row.method}/{row.group}" + ("/standoff1" if row.standoff else "")
+        metrics.update({key: row.value, f"{key}/low": row.low, f"{key}/high": row.high})
+    for row in differences.itertuples():
+        key = f"top1_difference/{row.group}" + ("/standoff1" if row.standoff else "")
+        metrics.update({key: row.difference, f"{key}/low": row.low, f"{key}/high": row.high})
+    return tracking.numbers(metrics)
+
+
+def run(args) -> None:
+    settings = args.config["evaluation"]
+    tables = [score_file_sets(pd.read_parquet(path), settings["precision_at"])
+              for path in args.scores]
+    sets = pd.concat([t for t in tables if len(t)], ignore_index=True) if any(
+        len(t) for t in tables) else pd.DataFrame(columns=["method", "group", "standoff",
+                                                           "seed", "split", "set", "object"])
+    summary, differences = summarize(sets, settings, args.config["seed"])
+    io.write_parquet(args.sets, sets)
+    io.write_csv(args.summary, summary)
+    io.write_csv(args.differences, differences)
+    headline = summary_metrics(summary, differences)
+    with tracking.job_run("evaluate", config=args.config) as run:
+        if run:
+            run.params({key: json.dumps(value) for key, value in settings.items()})
+            run.metrics(tracking.numbers(
+                {f"{r.metric}/{r.method}/{r.group}/standoff{r.standoff}{suffix}": value
+                 for r in summary.itertuples()
+                 for suffix, value in (("", r.value), ("/low", r.low), ("/high", r.high))}))
+            for path in (args.summary, args.differences):
+                run.artifact(path)
+    with tracking.invocation_run() as parent:
+        if parent:
+            parent.metrics(headline)
+    print(differences.to_string(index=False))

@@ -1,11 +1,14 @@
-"""Table 5 and Fig. 6: the paper's results table and its sampler figure, from this run.
+"""Table 5, the metrics table and the figures, from the numbers of the evaluate stage.
 
-Table 5 (one per stand-off): rows data ratio (positives / hypotheses of the test objects),
-Forest, CNN, OURS (the ranking CNN); columns Bottles, Small, Medium, Large; top-1 accuracy on
-the test objects, mean over the configured seeds with the spread (standard deviation) when
-there is more than one. A group that has no test objects, or no positive in training, shows
-n/a. Fig. 6: the minimum and maximum per-hypothesis update count over the iterations of
-ranking training (stand-off 0, first seed), one panel per group."""
+Table 5 (one per trained stand-off): rows data ratio (positives / hypotheses of the test
+objects), Forest, CNN, OURS (the ranking CNN), OURS − best baseline, always negative and sets
+with a positive; columns Bottles, Small, Medium, Large. A method's cell is its top-1 on the
+test objects, the mean over the configured seeds, with its bootstrap interval over test
+objects; the difference row pairs OURS with the baseline of higher top-1 on the same
+resampled objects. n/a: a group without test objects or without a positive in training.
+The metrics table adds what a robot cares about (docs/learning.md). Fig. 6: the minimum and
+maximum per-hypothesis update count over the iterations of ranking training (first trained
+stand-off, first seed), one panel per group."""
 
 import matplotlib
 
@@ -17,49 +20,137 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from topgrasp import io, tracking  # noqa: E402
+from topgrasp.evaluate import BASELINES, OURS  # noqa: E402
 from topgrasp.sources import GROUPS  # noqa: E402
 
 ROWS = {"forest": "Forest", "cnn": "CNN", "ranking": "OURS"}
+METRIC_COLUMNS = {"top1": "top-1", "top1_with_positive": "top-1, sets with a positive",
+                  "top_p": "mean p of the pick"}
+SUFFIX = {0: "", 1: "_standoff1"}
 
 
-def cell(values: pd.Series) -> str:
-    values = values.dropna()
-    if len(values) == 0:
+def number(value: float, low: float = np.nan, high: float = np.nan, sign: str = "") -> str:
+    """0.72 [0.61, 0.83]; n/a for a missing value; the interval only where it exists."""
+    if not np.isfinite(value):
         return "n/a"
-    if len(values) == 1:
-        return f"{values.iloc[0]:.2f}"
-    return f"{values.mean():.2f} ± {values.std(ddof=1):.2f}"
+    text = f"{value:{sign}.2f}"
+    return f"{text} [{low:{sign}.2f}, {high:{sign}.2f}]" if np.isfinite(low) else text
 
 
-def table5(results: pd.DataFrame, stats: pd.DataFrame, standoff: int) -> pd.DataFrame:
-    """The table as strings, rows data ratio + methods, columns the groups."""
+def lookup(summary: pd.DataFrame) -> dict:
+    return {(r.group, r.standoff, r.method, r.metric): r for r in summary.itertuples()}
+
+
+def cell(found: dict, key: tuple) -> str:
+    row = found.get(key)
+    return "n/a" if row is None else number(row.value, row.low, row.high)
+
+
+def data_rows(found: dict, group: str, standoff: int) -> tuple[str, str]:
+    """`always negative` and `sets with a positive` of a group: properties of its test sets,
+    the same under every method (taken from the first method evaluated)."""
+    for method in (OURS, *BASELINES, *sorted({key[2] for key in found})):
+        row = found.get((group, standoff, method, "has_positive"))
+        if row is not None:
+            always = found[group, standoff, method, "always_negative"]
+            count = int(round(row.value * row.sets))
+            return number(always.value, always.low, always.high), f"{count} of {row.sets}"
+    return "n/a", "n/a"
+
+
+def table5(summary, differences, stats, standoff: int) -> pd.DataFrame:
+    """The table as strings: rows data ratio, methods, difference, data rows; columns groups."""
+    found = lookup(summary)
     test = stats[stats["split"] == "test"].set_index("group")
     ratio_column = "data_ratio" if standoff == 0 else "data_ratio_standoff1"
-    table = {"data ratio": {g: cell(pd.Series([test[ratio_column].get(g, np.nan)]))
-                            for g in GROUPS}}
-    chosen = results[results["standoff"] == standoff]
+    table = {"data ratio": {g: number(test[ratio_column].get(g, np.nan)) for g in GROUPS}}
     for method, row in ROWS.items():
-        mine = chosen[chosen["method"] == method]
-        table[row] = {g: cell(mine.loc[mine["group"] == g, "top1"]) for g in GROUPS}
+        table[row] = {g: cell(found, (g, standoff, method, "top1")) for g in GROUPS}
+    difference = {g: "n/a" for g in GROUPS}
+    for r in differences[differences["standoff"] == standoff].itertuples():
+        difference[r.group] = (f"{number(r.difference, r.low, r.high, '+')}"
+                               f" vs {ROWS.get(r.baseline, r.baseline)}")
+    table[f"{ROWS[OURS]} − best baseline"] = difference
+    data = {g: data_rows(found, g, standoff) for g in GROUPS}
+    table["always negative"] = {g: data[g][0] for g in GROUPS}
+    table["sets with a positive"] = {g: data[g][1] for g in GROUPS}
     frame = pd.DataFrame(table).T[list(GROUPS)]
     frame.columns = [g.capitalize() for g in GROUPS]
     return frame
 
 
-def markdown(frame: pd.DataFrame, title: str) -> str:
-    lines = [f"**{title}**", "", "| | " + " | ".join(frame.columns) + " |",
-             "|---|" + "---|" * len(frame.columns)]
-    lines += [f"| **{name}** | " + " | ".join(row) + " |" for name, row in frame.iterrows()]
+def metrics_table(summary: pd.DataFrame, max_k: int) -> pd.DataFrame:
+    """Per stand-off, group and method: top-1, top-1 on the sets with a positive, mean p of
+    the top-ranked grasp and precision_at_1..k; then the oracle (best p of each set) and a
+    random pick (mean p of each set) as the bounds of mean p."""
+    found = lookup(summary)
+    columns = {**METRIC_COLUMNS, **{f"precision_at_{k}": f"P@{k}" for k in range(1, max_k + 1)}}
+    methods = [m for m in ROWS if m in set(summary["method"])]
+    methods += sorted(set(summary["method"]) - set(methods))
+    rows = []
+    for standoff in sorted(set(summary["standoff"])):
+        for group in GROUPS:
+            for method in methods:
+                rows.append({"stand-off": standoff, "group": group,
+                             "method": ROWS.get(method, method),
+                             **{label: cell(found, (group, standoff, method, metric))
+                                for metric, label in columns.items()}})
+            for bound, metric in (("oracle", "oracle_p"), ("random pick", "random_p")):
+                rows.append({"stand-off": standoff, "group": group, "method": bound,
+                             **{label: "" for label in columns.values()},
+                             METRIC_COLUMNS["top_p"]: cell(found, (group, standoff,
+                                                                   methods[0], metric))})
+    return pd.DataFrame(rows)
+
+
+def markdown(frame: pd.DataFrame, title: str, index: bool = True) -> str:
+    header = ["", *frame.columns] if index else list(frame.columns)
+    lines = [f"**{title}**", "", "| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    for name, row in frame.iterrows():
+        values = [str(v) for v in row]
+        lines.append("| " + " | ".join([f"**{name}**", *values] if index else values) + " |")
     return "\n".join(lines) + "\n"
 
 
 def draw_table(frame: pd.DataFrame, title: str, path: Path) -> None:
-    figure, ax = plt.subplots(figsize=(7, 1.9))
+    figure, ax = plt.subplots(figsize=(14, 0.35 * len(frame) + 0.8))
     ax.axis("off")
+    # Row labels are drawn left of the table's box: leave them a seventh of the width.
     shown = ax.table(cellText=frame.to_numpy(), rowLabels=list(frame.index),
-                     colLabels=list(frame.columns), loc="center", cellLoc="center")
-    shown.scale(1, 1.4)
+                     colLabels=list(frame.columns), cellLoc="center", bbox=[0.14, 0, 0.86, 1])
+    shown.auto_set_font_size(False)
+    shown.set_fontsize(8)
     ax.set_title(title, fontsize=10)
+    save(figure, path)
+
+
+def draw_intervals(summary: pd.DataFrame, standoff: int, path: Path) -> None:
+    """Per group, each Table 5 method's top-1 with its interval; the dashed line is always
+    negative, the floor a method must beat."""
+    found = lookup(summary)
+    figure, axes = plt.subplots(1, len(GROUPS), figsize=(12, 3.2), sharey=True, squeeze=False)
+    for ax, group in zip(axes[0], GROUPS, strict=True):
+        for x, method in enumerate(ROWS):
+            row = found.get((group, standoff, method, "top1"))
+            if row is not None and np.isfinite(row.value):
+                error = [[row.value - row.low], [row.high - row.value]]
+                ax.errorbar(x, row.value, yerr=error if np.isfinite(row.low) else None,
+                            fmt="o", capsize=4, color=f"C{x}")
+        floor = next((found[group, standoff, m, "always_negative"].value for m in ROWS
+                      if (group, standoff, m, "always_negative") in found), np.nan)
+        if np.isfinite(floor):
+            ax.axhline(floor, color="gray", linestyle="--", linewidth=1, label="always negative")
+        ax.set_xticks(range(len(ROWS)), list(ROWS.values()))
+        ax.set_xlim(-0.6, len(ROWS) - 0.4)
+        ax.set_title(group.capitalize())
+    axes[0, 0].set_ylabel("top-1 accuracy (95% interval)")
+    axes[0, 0].set_ylim(0, 1.02)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    if handles:
+        axes[0, 0].legend(fontsize=8, loc="lower left")
+    figure.suptitle(f"Top-1 on test objects with bootstrap intervals over objects, "
+                    f"stand-off {standoff}")
+    figure.tight_layout()
     save(figure, path)
 
 
@@ -77,7 +168,7 @@ def draw_fig6(histories: dict, path: Path) -> None:
         ax.set_title(group.capitalize())
     axes[0, 0].set_ylabel("updates per hypothesis")
     axes[0, 0].legend(fontsize=8)
-    figure.suptitle("Fig. 6: per-hypothesis update counts of ranking training (stand-off 0)")
+    figure.suptitle("Fig. 6: per-hypothesis update counts of ranking training")
     figure.tight_layout()
     save(figure, path)
 
@@ -89,34 +180,42 @@ def save(figure, path: Path) -> None:
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--metrics", nargs="+", required=True, help="metrics JSON of each job")
+    parser.add_argument("--summary", required=True, help="results/evaluation/summary.csv")
+    parser.add_argument("--differences", required=True, help="results/evaluation/differences.csv")
     parser.add_argument("--stats", required=True, help="results/dataset/stats.csv")
+    parser.add_argument("--fig6-histories", nargs=len(GROUPS), required=True,
+                        help=f"ranking training history of each group, in the order {GROUPS}")
     parser.add_argument("--out-dir", required=True, help="results/")
 
 
 def run(args) -> None:
-    results = pd.DataFrame([io.read_json(p) for p in args.metrics])
-    stats = pd.read_csv(args.stats)
-    out = Path(args.out_dir)
+    summary, differences = io.read_csv(args.summary), io.read_csv(args.differences)
+    stats, out = pd.read_csv(args.stats), Path(args.out_dir)
+    standoffs = sorted(set(summary["standoff"])) if len(summary) else [0]
+    written = []
+    for standoff in standoffs:
+        title = f"Table 5: top-1 accuracy on test objects [95% interval], stand-off {standoff}"
+        frame = table5(summary, differences, stats, standoff)
+        name = f"table5{SUFFIX[standoff]}"
+        io.write_csv(out / f"{name}.csv", frame.reset_index(names=""))
+        io.write_text(out / f"{name}.md", markdown(frame, title))
+        draw_table(frame, title, out / f"{name}.png")
+        written += [out / f"{name}.{ext}" for ext in ("csv", "md", "png")]
+        print(markdown(frame, title))
+    draw_intervals(summary, standoffs[0], out / "table5_intervals.png")
+    max_k = args.config["evaluation"]["precision_at"]
+    metrics = metrics_table(summary, max_k)
+    io.write_csv(out / "metrics_table.csv", metrics)
+    io.write_text(out / "metrics_table.md", markdown(
+        metrics, "Metrics on test objects [95% interval over objects]", index=False))
+    histories = {}
+    for group, path in zip(GROUPS, args.fig6_histories, strict=True):
+        with np.load(path) as data:
+            histories[group] = {k: data[k] for k in data.files}
+    draw_fig6(histories, out / "fig6.png")
+    written += [out / name for name in ("table5_intervals.png", "metrics_table.csv",
+                                        "metrics_table.md", "fig6.png")]
     with tracking.job_run("report", config=args.config) as run:
-        for standoff, suffix in ((0, ""), (1, "_standoff1")):
-            title = f"Table 5: top-1 accuracy on test objects, stand-off {standoff}"
-            frame = table5(results, stats, standoff)
-            io.write_csv(out / f"table5{suffix}.csv", frame.reset_index(names=""))
-            io.write_text(out / f"table5{suffix}.md", markdown(frame, title))
-            draw_table(frame, title, out / f"table5{suffix}.png")
-            print(markdown(frame, title))
-        first_seed = min(results["seed"]) if len(results) else 0
-        histories = {}
-        for path in args.metrics:
-            meta = io.read_json(path)
-            if (meta["method"], meta["standoff"], meta["seed"]) == ("ranking", 0, first_seed):
-                with np.load(Path(path).with_suffix(".npz")) as data:
-                    histories[meta["group"]] = {k: data[k] for k in data.files}
-        draw_fig6(histories, out / "fig6.png")
         if run:
-            for name in ("table5.csv", "table5.md", "table5.png", "table5_standoff1.md",
-                         "fig6.png"):
-                run.artifact(out / name)
-            run.metrics({f"{r.method}/{r.group}/standoff{r.standoff}/seed{r.seed}/top1": r.top1
-                         for r in results.itertuples() if np.isfinite(r.top1)})
+            for path in written:
+                run.artifact(path)

@@ -85,6 +85,10 @@ def start_invocation(config: dict, command: str) -> str:
                                      artifact_location=artifacts)
     else:
         experiment_id = experiment.experiment_id
+    # MLflow 3's UI opens an experiment of unknown kind on its GenAI pages; this tag makes it
+    # open on the runs table, where these runs are.
+    retry_locked(client.set_experiment_tag, experiment_id, "mlflow.experimentKind",
+                 "custom_model_development")
     run = retry_locked(client.create_run, experiment_id, run_name="snakemake", tags={
         "git_commit": git_commit(), "config_hash": config_hash(config),
         "command": command[:5000]})
@@ -211,6 +215,18 @@ def job_run(rule: str, wildcards: dict | None = None, config: dict | None = None
         retry_locked(client.set_terminated, run.info.run_id, "FAILED")
         raise
     retry_locked(client.set_terminated, run.info.run_id, "FINISHED")
+
+
+@contextmanager
+def invocation_run():
+    """This invocation's parent run, for the summary metrics that compare invocations in the
+    UI's run table (logged by the evaluate job); None outside a tracked run."""
+    if PARENT_ENV not in os.environ:
+        yield None
+        return
+    from mlflow.tracking import MlflowClient
+
+    yield JobRun(MlflowClient(os.environ["MLFLOW_TRACKING_URI"]), os.environ[PARENT_ENV])
 
 
 @contextmanager

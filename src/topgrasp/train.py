@@ -1,11 +1,14 @@
-"""Training and top-1 evaluation of one (method, group, stand-off, seed).
+"""Training of one (method, group, stand-off, seed), and the scores it keeps for evaluate.
 
 Methods: `forest` (probe forest, topgrasp.forest), `cnn` (the paper's CNN baseline trained
 for classification with binary cross-entropy) and `ranking` (the same CNN trained with the
 top-1 ranking loss, Eq. 7, and its sampler, topgrasp.ranking). Every method gets its
 threshold τ the same way: cross-validation by object on the training objects only (each fold's
 held-out scores come from a model trained on the other folds, τ maximizes their top-1). Then
-the model is trained on all training objects and evaluated on the test objects."""
+the model is trained on all training objects and scores the test objects. The job writes the
+model (with τ, for topgrasp predict) and the kept scores: the out-of-fold score of every
+training hypothesis and the final model's score of every test hypothesis, which the evaluate
+stage turns into every metric (topgrasp.evaluate)."""
 
 import json
 import time
@@ -22,14 +25,19 @@ METHODS = ("forest", "cnn", "ranking")
 
 class Split:
     """One (group, split) of the training input for one stand-off: templates (memory-mapped
-    float16), set ids 0..S-1, labels ±1 and objects, row for row."""
+    float16), set ids 0..S-1, labels ±1 and `rows` (object, set, grasp_id, y, p: what the
+    kept scores carry), row for row."""
 
     def __init__(self, data_dir: Path, group: str, split: str, standoff: int):
         self.x = np.load(data_dir / f"{group}_{split}.npy", mmap_mode="r")
         index = pd.read_parquet(data_dir / f"{group}_{split}.parquet")
-        self.objects = index["object"].to_numpy() if len(index) else np.zeros(0, object)
-        self.set_id = pd.factorize(index["set"])[0] if len(index) else np.zeros(0, int)
-        self.y = index[f"y{standoff}"].to_numpy().astype(np.int64) if len(index) else np.zeros(0)
+        columns = {"object": "object", "set": "set", f"grasp_id_{standoff}": "grasp_id",
+                   f"y{standoff}": "y", f"p{standoff}": "p"}
+        self.rows = index.reindex(columns=list(columns)).rename(columns=columns)
+        self.rows = self.rows.astype({"y": np.int64, "p": float}) if len(index) else self.rows
+        self.objects = self.rows["object"].to_numpy()
+        self.set_id = pd.factorize(self.rows["set"])[0]
+        self.y = self.rows["y"].to_numpy()
 
     def __len__(self) -> int:
         return len(self.y)
@@ -39,6 +47,7 @@ class Split:
         part = object.__new__(Split)
         rows = np.sort(rows)
         part.x = self.x[rows]
+        part.rows = self.rows.iloc[rows].reset_index(drop=True)
         part.objects, part.y = self.objects[rows], self.y[rows]
         part.set_id = pd.factorize(self.set_id[rows])[0]
         return part
@@ -78,48 +87,59 @@ def fit(method: str, data: Split, config: dict, seed: int, device, log=None):
     return net, lambda x: ranking.predict(net, x, device), history
 
 
-def cross_validated_threshold(method, data: Split, config, seed, device) -> tuple[float, float]:
-    """τ from out-of-fold scores (folds by object), and the top-1 those scores reach at τ."""
+def out_of_fold_scores(method, data: Split, config, seed, device):
+    """Each training hypothesis scored by a model that never saw its object (folds by
+    object), and its fold; with one training object, its own in-sample scores (fold −1)."""
     folds = min(config["training"]["cv_folds"], len(np.unique(data.objects)))
-    if folds < 2:  # one training object: τ from its own (in-sample) scores
+    if folds < 2:
         _, score, _ = fit(method, data, config, seed, device)
-        scores = score(data.x)
-    else:
-        fold = object_folds(data.objects, folds, seed)
-        scores = np.zeros(len(data))
-        for k in range(folds):
-            held_out = np.flatnonzero(fold == k)
-            _, score, _ = fit(method, data.subset(np.flatnonzero(fold != k)), config, seed,
-                              device)
-            scores[held_out] = score(np.asarray(data.x[held_out]))
-    tau = choose_threshold(scores, data.set_id, data.y)
-    return tau, top1_accuracy(scores, data.set_id, data.y, tau)
+        return score(np.asarray(data.x)), np.full(len(data), -1)
+    fold = object_folds(data.objects, folds, seed)
+    scores = np.zeros(len(data))
+    for k in range(folds):
+        held_out = np.flatnonzero(fold == k)
+        _, score, _ = fit(method, data.subset(np.flatnonzero(fold != k)), config, seed, device)
+        scores[held_out] = score(np.asarray(data.x[held_out]))
+    return scores, fold
 
 
-def evaluate(method, group, standoff, seed, data_dir: Path, config, device, run=None) -> dict:
-    """Everything one training job reports: τ, top-1 on test (and train), sizes, timings."""
+def kept_scores(data: Split, split: str, scores, fold) -> pd.DataFrame:
+    return data.rows.assign(split=split, score=np.asarray(scores, dtype=float), fold=fold)
+
+
+SCORE_COLUMNS = ["method", "group", "standoff", "seed", "split", "set", "object", "grasp_id",
+                 "y", "p", "score", "fold"]
+
+
+def train_and_score(method, group, standoff, seed, data_dir: Path, config, device, run=None):
+    """Everything one training job gives: the model, τ, sizes, timings, and the kept scores
+    (out-of-fold scores of the training hypotheses, the final model's of the test ones)."""
     train, test = (Split(data_dir, group, s, standoff) for s in ("train", "test"))
-    result = {"method": method, "group": group, "standoff": standoff, "seed": seed,
-              "train_hypotheses": len(train), "test_hypotheses": len(test),
+    keys = {"method": method, "group": group, "standoff": standoff, "seed": seed}
+    result = {**keys, "train_hypotheses": len(train), "test_hypotheses": len(test),
               "train_sets": int(len(np.unique(train.set_id))),
               "test_sets": int(len(np.unique(test.set_id))),
-              "test_data_ratio": float(np.mean(test.y > 0)) if len(test) else float("nan"),
               "template_shape": list(train.x.shape[2:])}
     if len(train) == 0 or len(test) == 0 or not (train.y > 0).any():
-        return {**result, "tau": float("nan"), "top1": float("nan"), "cv_top1": float("nan"),
-                "train_top1": float("nan"), "model": None, "history": {}}
+        empty = pd.DataFrame(columns=SCORE_COLUMNS)
+        return {**result, "tau": float("nan"), "cv_top1": float("nan"), "model": None,
+                "history": {}, "scores": empty}
     start = time.perf_counter()
-    tau, cv_top1 = cross_validated_threshold(method, train, config, seed, device)
+    train_scores, fold = out_of_fold_scores(method, train, config, seed, device)
+    tau = choose_threshold(train_scores, train.set_id, train.y)
 
     def log(step, metrics):
         if run:
             run.metrics(metrics, step=step)
 
     model, score, history = fit(method, train, config, seed, device, log=log)
-    return {**result, "tau": tau, "cv_top1": cv_top1,
-            "top1": top1_accuracy(score(np.asarray(test.x)), test.set_id, test.y, tau),
-            "train_top1": top1_accuracy(score(np.asarray(train.x)), train.set_id, train.y, tau),
-            "seconds": time.perf_counter() - start, "model": model, "history": history}
+    scores = pd.concat([kept_scores(train, "train", train_scores, fold),
+                        kept_scores(test, "test", score(np.asarray(test.x)), -1)],
+                       ignore_index=True).assign(**keys)[SCORE_COLUMNS]
+    return {**result, "tau": tau, "cv_top1": top1_accuracy(train_scores, train.set_id,
+                                                           train.y, tau),
+            "seconds": time.perf_counter() - start, "model": model, "history": history,
+            "scores": scores}
 
 
 def add_arguments(parser) -> None:
@@ -130,6 +150,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--data", required=True, help="results/dataset")
     parser.add_argument("--model", required=True, help="model file to write")
     parser.add_argument("--metrics", required=True, help="metrics JSON to write")
+    parser.add_argument("--scores", required=True, help="kept scores to write (Parquet)")
     parser.add_argument("--threads", type=int, default=1)
 
 
@@ -160,17 +181,17 @@ def run(args) -> None:
         if run:
             run.params({**wildcards, "device": str(device),
                         "settings": json.dumps(args.config["training"], sort_keys=True)})
-        result = evaluate(args.method, args.group, args.standoff, args.seed, Path(args.data),
-                          args.config, device, run)
+        result = train_and_score(args.method, args.group, args.standoff, args.seed,
+                                 Path(args.data), args.config, device, run)
         model, history = result.pop("model"), result.pop("history")
+        io.write_parquet(args.scores, result.pop("scores"))
         model_file.save(model, args.model, model_info(result, args.config))
         io.write_npz(Path(args.metrics).with_suffix(".npz"),
                      **{k: np.asarray(v) for k, v in history.items()})
         io.write_json(args.metrics, result)
         if run:
-            run.metrics({k: v for k, v in result.items()
-                         if isinstance(v, float | int) and not isinstance(v, bool)
-                         and np.isfinite(v)})
+            run.metrics(tracking.numbers({k: v for k, v in result.items()
+                                          if k not in wildcards}))  # wildcards: params
             run.artifact(args.metrics)
             if model is not None:
                 example = np.zeros((1, 3, *result["template_shape"]), np.float32)

@@ -56,8 +56,22 @@ def method_config(method):
                        "training": {k: training[k] for k in keys}}, sort_keys=True)
 
 
-TRAINING_METRICS = expand(
-    "results/metrics/{method}/{group}_standoff{standoff}_seed{seed}.json",
-    method=METHODS, group=GROUPS, standoff=config["training"]["standoffs"],
+TRAINING_JOBS = "{method}/{group}_standoff{standoff}_seed{seed}"
+TRAINING = dict(
+    method=METHODS,
+    group=GROUPS,
+    standoff=config["training"]["standoffs"],
     seed=config["training"]["seeds"],
+)
+TRAINING_SCORES = expand(f"results/scores/{TRAINING_JOBS}.parquet", **TRAINING)
+# Fig. 6: ranking training of each group, first trained stand-off, first seed.
+FIG6_HISTORIES = expand(
+    "results/metrics/ranking/{group}_standoff{standoff}_seed{seed}.npz",
+    group=GROUPS,
+    standoff=config["training"]["standoffs"][0],
+    seed=config["training"]["seeds"][0],
+)
+TABLE5 = expand(
+    "results/table5{suffix}",
+    suffix=[["", "_standoff1"][k] for k in config["training"]["standoffs"]],
 )

@@ -1,24 +1,31 @@
 rule report:
     input:
-        metrics=TRAINING_METRICS,
-        histories=[m.replace(".json", ".npz") for m in TRAINING_METRICS],
+        summary="results/evaluation/summary.csv",
+        differences="results/evaluation/differences.csv",
         stats="results/dataset/stats.csv",
+        histories=FIG6_HISTORIES,
     output:
-        expand("results/table5{suffix}.{ext}", suffix=["", "_standoff1"], ext=["csv", "md"]),
-        table5=report("results/table5.png", caption="../report/table5.rst", category="Table 5"),
-        table5_standoff1=report(
-            "results/table5_standoff1.png",
-            caption="../report/table5_standoff1.rst",
-            category="Table 5",
+        expand("{table}.{ext}", table=TABLE5, ext=["csv", "md"]),
+        tables=[
+            report(f"{table}.png", caption=f"../report/{os.path.basename(table)}.rst", category="Table 5")
+            for table in TABLE5
+        ],
+        intervals=report(
+            "results/table5_intervals.png", caption="../report/table5_intervals.rst", category="Table 5"
         ),
+        metrics=report(
+            "results/metrics_table.csv", caption="../report/metrics_table.rst", category="Metrics"
+        ),
+        metrics_md="results/metrics_table.md",
         fig6=report("results/fig6.png", caption="../report/fig6.rst", category="Fig. 6"),
     params:
-        config=stage_config(),
+        config=stage_config("evaluation"),
         out_dir=lambda w, output: os.path.dirname(output.fig6),
     conda:
         "../envs/topgrasp.yaml"
     log:
         "logs/report.log",
     shell:
-        "topgrasp report --config {params.config:q} --metrics {input.metrics:q}"
-        " --stats {input.stats:q} --out-dir {params.out_dir:q} > {log:q} 2>&1"
+        "topgrasp report --config {params.config:q} --summary {input.summary:q}"
+        " --differences {input.differences:q} --stats {input.stats:q}"
+        " --fig6-histories {input.histories:q} --out-dir {params.out_dir:q} > {log:q} 2>&1"

@@ -7,6 +7,7 @@ rule train:
         model="results/models/{method}/{group}_standoff{standoff}_seed{seed}.model",
         metrics="results/metrics/{method}/{group}_standoff{standoff}_seed{seed}.json",
         history="results/metrics/{method}/{group}_standoff{standoff}_seed{seed}.npz",
+        scores="results/scores/{method}/{group}_standoff{standoff}_seed{seed}.parquet",
     params:
         config=lambda w: method_config(w.method),
         data=lambda w, input: os.path.dirname(input[0]),
@@ -24,4 +25,5 @@ rule train:
         "topgrasp train --config {params.config:q} --method {wildcards.method}"
         " --group {wildcards.group} --standoff {wildcards.standoff} --seed {wildcards.seed}"
         " --data {params.data:q} --model {output.model:q} --metrics {output.metrics:q}"
+        " --scores {output.scores:q}"
         " --threads {threads} > {log:q} 2>&1"

@@ -235,6 +235,18 @@ properties:
       experiment: {type: string, minLength: 1, default: topgrasp, description: Experiment name.}
       artifact_root: {type: string, default: results/mlruns,
                       description: Where a new experiment stores its artifacts.}
+  evaluation:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: The evaluate stage (docs/learning.md); changing it reruns evaluate and report only.
+    properties:
+      bootstrap: {type: integer, minimum: 1, default: 2000,
+                  description: Bootstrap resamples of the test objects for every interval.}
+      confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95,
+                   description: Coverage of the intervals.}
+      precision_at: {type: integer, minimum: 1, default: 5,
+                     description: "precision@k is reported for k = 1 .. this."}
   training:
     type: object
     additionalProperties: false
@@ -251,7 +263,6 @@ properties:
         type: array
         items: {type: integer, enum: [0, 1], description: "0: the near stand-off, 1: the far one."}
         minItems: 1
-        uniqueItems: true
         default: [0, 1]
         description: The stand-offs whose labels are trained and tabled (Table 5 is stand-off 0).
       device: {type: string, enum: [auto, cpu, cuda], default: auto,

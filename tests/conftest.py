@@ -3,7 +3,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import trimesh
+from helpers import snakemake
 
 from topgrasp.config import load_config
 
@@ -19,19 +19,11 @@ def rng():
     return np.random.default_rng(0)
 
 
-def write_box(path, extents, **kwargs):
-    mesh = trimesh.creation.box(extents=extents, **kwargs)
-    mesh.export(path)
-    return path
-
-
 @pytest.fixture(scope="session")
 def smoke_runs(tmp_path_factory):
     """The smoke pipeline, run twice from scratch in two directories (shared by test files).
 
     While developing, TOPGRASP_SMOKE_RUNS=DIR1:DIR2 reuses two finished runs instead."""
-    from test_workflow import snakemake
-
     if os.environ.get("TOPGRASP_SMOKE_RUNS"):
         return [Path(d) for d in os.environ["TOPGRASP_SMOKE_RUNS"].split(":")]
     runs = []

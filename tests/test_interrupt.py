@@ -10,7 +10,7 @@ import subprocess
 import time
 
 import pytest
-from test_workflow import DATA_FILES, ROOT, SNAKEMAKE
+from helpers import DATA_FILES, ROOT, SNAKEMAKE
 
 TARGET = "results/dataset/stats.csv"
 FINAL_FILES = [*DATA_FILES, "results/templates/*.parquet", "results/templates/*.npz",

@@ -4,7 +4,7 @@ import numpy as np
 import pybullet
 import pytest
 import trimesh
-from conftest import write_box
+from helpers import flat_mesh, nan_mesh, random_bytes, soup_mesh, write_box
 
 from topgrasp.preprocess import preprocess
 
@@ -62,25 +62,6 @@ def test_duplicate_vertices_are_merged(tmp_path, config):
     meta, _ = run(tmp_path, config, tmp_path / "soup.obj")
     assert meta["status"] == "ok" and meta["watertight"]
     assert "merged 28 duplicate vertices" in meta["repairs"]
-
-
-def flat_mesh(path):
-    trimesh.Trimesh([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0.1, 0.1, 0]],
-                    [[0, 1, 2], [1, 3, 2]]).export(path)
-
-
-def nan_mesh(path):
-    path.write_text("v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 2 4\nf 2 3 4\n")
-
-
-def soup_mesh(path):
-    """200 loose triangles in a 6 cm cube: non-manifold, no two share an edge."""
-    corners = np.random.default_rng(0).uniform(0.0, 0.06, (600, 3))
-    trimesh.Trimesh(corners, np.arange(600).reshape(-1, 3), process=False).export(path)
-
-
-def random_bytes(path):
-    path.write_bytes(np.random.default_rng(0).bytes(4000))
 
 
 @pytest.mark.parametrize(

@@ -34,7 +34,7 @@ def test_object_seed_does_not_depend_on_other_objects():
 
 
 def test_mesh_dir_uses_only_its_meshes_and_groups_csv(tmp_path, config):
-    from conftest import write_box
+    from helpers import write_box
 
     write_box(tmp_path / "box one.obj", [0.05, 0.05, 0.05])
     write_box(tmp_path / "tall.stl", [0.03, 0.03, 0.2])

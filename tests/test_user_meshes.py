@@ -6,8 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import trimesh
-from test_preprocess import flat_mesh, nan_mesh, random_bytes, soup_mesh
-from test_workflow import snakemake
+from helpers import flat_mesh, nan_mesh, random_bytes, snakemake, soup_mesh
 
 from topgrasp import io
 

@@ -4,34 +4,13 @@ config/smoke.yaml and its reproducibility. Runs real `snakemake` in temporary di
 import importlib.util
 import json
 import re
-import subprocess
-import sys
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 import yaml
-
-ROOT = Path(__file__).resolve().parents[1]
-SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
-
-
-def snakemake(workdir, *args, configfile=ROOT / "config" / "smoke.yaml", check=True):
-    # --configfile takes several files: it goes last, or it would swallow the target.
-    command = [*SNAKEMAKE, "--directory", str(workdir), *args, "--configfile", str(configfile)]
-    result = subprocess.run(command, capture_output=True, text=True, timeout=900)
-    if check and result.returncode != 0:
-        raise AssertionError(f"snakemake failed:\n{result.stdout[-3000:]}\n{result.stderr[-3000:]}")
-    return result
-
-
-def write_config(path, **overrides):
-    config = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
-    config.update(overrides)
-    path.write_text(yaml.safe_dump(config))
-    return path
+from helpers import DATA_FILES, ROOT, snakemake, write_config
 
 
 @pytest.mark.parametrize(
@@ -75,7 +54,6 @@ def test_rulegraph_picture_is_in_step_with_the_workflow(tmp_path):
 
 
 PER_OBJECT_RULES = ("preprocess", "render", "grasps", "simulate", "templates")
-DATA_FILES = ["results/catalog.csv", "results/grasps/*.parquet", "results/labels/*.parquet"]
 REPRODUCED = [*DATA_FILES, "results/table5.csv", "results/table5_standoff1.csv",
               "results/evaluation/summary.csv", "results/metrics_table.csv"]
 

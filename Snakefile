@@ -44,7 +44,6 @@ include: "workflow/rules/report.smk"
 
 onstart:
     import sys
-
     from topgrasp import tracking
 
     tracking.start_invocation(config, " ".join(sys.argv))
@@ -63,9 +62,9 @@ onerror:
 
 
 rule all:
+    default_target: True
     input:
         "results/catalog.csv",
         DATA_OUTPUTS,
         "results/dataset/stats.csv",
         rules.report.output,
-    default_target: True

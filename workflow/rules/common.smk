@@ -52,8 +52,9 @@ def method_config(method):
     keys = ["device", "threads", "cv_folds", *own[method]]
     # The data's settings go into the model file, for topgrasp predict.
     data = {key: config[key] for key in DATA_SETTINGS}
-    return json.dumps({"seed": config["seed"], **data,
-                       "training": {k: training[k] for k in keys}}, sort_keys=True)
+    return json.dumps(
+        {"seed": config["seed"], **data, "training": {k: training[k] for k in keys}}, sort_keys=True
+    )
 
 
 TRAINING_JOBS = "{method}/{group}_standoff{standoff}_seed{seed}"

@@ -3,12 +3,12 @@ rule binarize:
         expand("results/labels/{object}.parquet", object=OBJECTS.index),
     output:
         "results/dataset/labels.parquet",
-    params:
-        config=stage_config("labels"),
-    conda:
-        "../envs/topgrasp.yaml"
     log:
         "logs/dataset/binarize.log",
+    conda:
+        "../envs/topgrasp.yaml"
+    params:
+        config=stage_config("labels"),
     shell:
         "topgrasp dataset --config {params.config:q} binarize --labels {input:q}"
         " --out {output:q} > {log:q} 2>&1"
@@ -20,12 +20,12 @@ rule split:
         labels="results/dataset/labels.parquet",
     output:
         "results/dataset/split.csv",
-    params:
-        config=stage_config("split"),
-    conda:
-        "../envs/topgrasp.yaml"
     log:
         "logs/dataset/split.log",
+    conda:
+        "../envs/topgrasp.yaml"
+    params:
+        config=stage_config("split"),
     shell:
         "topgrasp dataset --config {params.config:q} split --catalog {input.catalog:q}"
         " --labels {input.labels:q} --out {output:q} > {log:q} 2>&1"
@@ -41,15 +41,15 @@ rule sets:
         arrays=DATASET_ARRAYS,
         index=DATASET_INDEXES,
         stats=report("results/dataset/stats.csv", caption="../report/stats.rst", category="Dataset"),
-    params:
-        config=stage_config("sets"),
-        out_dir=lambda w, output: os.path.dirname(output.stats),
-    conda:
-        "../envs/topgrasp.yaml"
     log:
         "logs/dataset/sets.log",
     benchmark:
         "results/benchmarks/sets/sets.tsv"
+    conda:
+        "../envs/topgrasp.yaml"
+    params:
+        config=stage_config("sets"),
+        out_dir=lambda w, output: os.path.dirname(output.stats),
     shell:
         "topgrasp dataset --config {params.config:q} sets --index {input.index:q}"
         " --labels {input.labels:q} --split {input.split:q} --out-dir {params.out_dir:q}"

@@ -7,12 +7,12 @@ rule evaluate:
             "results/evaluation/summary.csv", caption="../report/summary.rst", category="Metrics"
         ),
         differences="results/evaluation/differences.csv",
-    params:
-        config=stage_config("evaluation"),
-    conda:
-        "../envs/topgrasp.yaml"
     log:
         "logs/evaluate.log",
+    conda:
+        "../envs/topgrasp.yaml"
+    params:
+        config=stage_config("evaluation"),
     shell:
         "topgrasp evaluate --config {params.config:q} --scores {input:q} --sets {output.sets:q}"
         " --summary {output.summary:q} --differences {output.differences:q} > {log:q} 2>&1"

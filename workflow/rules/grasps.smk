@@ -3,13 +3,13 @@ rule grasps:
         "results/meshes/{object}",
     output:
         "results/grasps/{object}.parquet",
+    log:
+        "logs/grasps/{object}.log",
+    conda:
+        "../envs/topgrasp.yaml"
     params:
         config=stage_config("grasps"),
         seed=object_field("seed"),
-    conda:
-        "../envs/topgrasp.yaml"
-    log:
-        "logs/grasps/{object}.log",
     shell:
         "topgrasp grasps --config {params.config:q} --seed {params.seed}"
         " --mesh {input:q}/mesh.obj --out {output:q} > {log:q} 2>&1"

@@ -3,6 +3,12 @@ rule preprocess:
         source_mesh,
     output:
         directory("results/meshes/{object}"),
+    log:
+        "logs/preprocess/{object}.log",
+    benchmark:
+        "results/benchmarks/preprocess/{object}.tsv"
+    conda:
+        "../envs/topgrasp.yaml"
     params:
         config=stage_config("size_range", "mesh"),
         source=object_field("source"),
@@ -10,12 +16,6 @@ rule preprocess:
         group=object_field("group"),
         target_extent=object_field("target_extent"),
         seed=object_field("seed"),
-    conda:
-        "../envs/topgrasp.yaml"
-    log:
-        "logs/preprocess/{object}.log",
-    benchmark:
-        "results/benchmarks/preprocess/{object}.tsv"
     shell:
         "topgrasp preprocess --config {params.config:q} --object {wildcards.object:q}"
         " --source {params.source:q} --path={params.path:q} --group={params.group:q}"
@@ -28,11 +28,11 @@ rule catalog:
         expand("results/meshes/{object}", object=OBJECTS.index),
     output:
         "results/catalog.csv",
-    params:
-        meta=expand("results/meshes/{object}/meta.json", object=OBJECTS.index),
-    conda:
-        "../envs/topgrasp.yaml"
     log:
         "logs/catalog.log",
+    conda:
+        "../envs/topgrasp.yaml"
+    params:
+        meta=expand("results/meshes/{object}/meta.json", object=OBJECTS.index),
     shell:
         "topgrasp catalog --meta {params.meta:q} --out {output:q} > {log:q} 2>&1"

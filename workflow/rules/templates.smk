@@ -12,14 +12,14 @@ rule templates:
             category="Templates",
             labels={"object": "{object}"},
         ),
-    params:
-        config=stage_config("templates"),
-    conda:
-        "../envs/topgrasp.yaml"
     log:
         "logs/templates/{object}.log",
     benchmark:
         "results/benchmarks/templates/{object}.tsv"
+    conda:
+        "../envs/topgrasp.yaml"
+    params:
+        config=stage_config("templates"),
     shell:
         "topgrasp templates --config {params.config:q} --object {wildcards.object:q}"
         " --mesh {input.mesh:q} --views {input.views:q} --grasps {input.grasps:q}"

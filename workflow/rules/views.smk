@@ -3,15 +3,15 @@ rule render:
         "results/meshes/{object}",
     output:
         "results/views/{object}.npz",
-    params:
-        config=stage_config("views", "camera", "noise"),
-        seed=object_field("seed"),
-    conda:
-        "../envs/topgrasp.yaml"
     log:
         "logs/render/{object}.log",
     benchmark:
         "results/benchmarks/render/{object}.tsv"
+    conda:
+        "../envs/topgrasp.yaml"
+    params:
+        config=stage_config("views", "camera", "noise"),
+        seed=object_field("seed"),
     shell:
         "topgrasp render --config {params.config:q} --seed {params.seed}"
         " --mesh {input:q}/mesh.obj --out {output:q} > {log:q} 2>&1"

@@ -177,6 +177,7 @@ def test_paired_interval_cancels_what_objects_share():
                                             "precision_at": 1}, seed=0)
     (row,) = differences.itertuples()
     assert row.low == pytest.approx(1 / 3) and row.high == pytest.approx(1 / 3)
+    assert row.verdict == "above 0"
     ours = summary[(summary["method"] == "ranking") & (summary["metric"] == "top1")].iloc[0]
     assert ours.high - ours.low > 0.3  # unpaired, the objects' spread shows
 

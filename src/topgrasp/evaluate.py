@@ -161,9 +161,16 @@ def summarize(sets: pd.DataFrame, settings: dict, seed: int):
             low, high = intervals.percentile_interval(ours[1] - base[1], settings["confidence"])
             differences.append({"group": group, "standoff": standoff, "method": OURS,
                                 "baseline": best, "difference": ours[0] - base[0],
-                                "low": low, "high": high})
-    columns = ["group", "standoff", "method", "baseline", "difference", "low", "high"]
+                                "low": low, "high": high, "verdict": verdict(low, high)})
+    columns = ["group", "standoff", "method", "baseline", "difference", "low", "high", "verdict"]
     return pd.DataFrame(summary), pd.DataFrame(differences, columns=columns)
+
+
+def verdict(low: float, high: float) -> str:
+    """Where the interval of OURS − best baseline lies: above zero, below it, or across."""
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return "n/a"
+    return "above 0" if low > 0 else "below 0" if high < 0 else "straddles 0"
 
 
 def add_arguments(parser) -> None:

@@ -4,3 +4,6 @@ keep-going: true
 printshellcmds: false
 rerun-incomplete: true
 rerun-triggers: [mtime, params, input, code]
+# The ILP scheduler re-solves over every ready job each round: with the study config's 800
+# jobs it took 0.4 of a core on 2 cores; greedy takes under 0.1 and picks as well here.
+scheduler: greedy

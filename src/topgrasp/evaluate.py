@@ -131,6 +131,10 @@ def score_file_sets(scores: pd.DataFrame, max_k: int) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True).assign(**keys, tau=tau)
 
 
+SUMMARY_COLUMNS = ["group", "standoff", "method", "metric", "value", "low", "high", "seeds",
+                   "objects", "sets"]
+
+
 def metric_names(max_k: int) -> list[str]:
     return [*SET_METRICS, *(f"precision_at_{k}" for k in range(1, max_k + 1))]
 
@@ -163,7 +167,8 @@ def summarize(sets: pd.DataFrame, settings: dict, seed: int):
                                 "baseline": best, "difference": ours[0] - base[0],
                                 "low": low, "high": high, "verdict": verdict(low, high)})
     columns = ["group", "standoff", "method", "baseline", "difference", "low", "high", "verdict"]
-    return pd.DataFrame(summary), pd.DataFrame(differences, columns=columns)
+    return (pd.DataFrame(summary, columns=SUMMARY_COLUMNS),
+            pd.DataFrame(differences, columns=columns))
 
 
 def verdict(low: float, high: float) -> str:

@@ -185,13 +185,16 @@ def add_arguments(parser) -> None:
     parser.add_argument("--stats", required=True, help="results/dataset/stats.csv")
     parser.add_argument("--fig6-histories", nargs=len(GROUPS), required=True,
                         help=f"ranking training history of each group, in the order {GROUPS}")
+    parser.add_argument("--standoffs", type=int, nargs="+",
+                        help="the trained stand-offs, one Table 5 each (default: those in the "
+                             "summary)")
     parser.add_argument("--out-dir", required=True, help="results/")
 
 
 def run(args) -> None:
     summary, differences = io.read_csv(args.summary), io.read_csv(args.differences)
     stats, out = pd.read_csv(args.stats), Path(args.out_dir)
-    standoffs = sorted(set(summary["standoff"])) if len(summary) else [0]
+    standoffs = args.standoffs or sorted(set(summary["standoff"])) or [0]
     written = []
     for standoff in standoffs:
         title = f"Table 5: top-1 accuracy on test objects [95% interval], stand-off {standoff}"

@@ -31,7 +31,9 @@ rule report:
     params:
         config=stage_config("evaluation"),
         out_dir=lambda w, output: os.path.dirname(output.fig6),
+        standoffs=config["training"]["standoffs"],
     shell:
         "topgrasp report --config {params.config:q} --summary {input.summary:q}"
         " --differences {input.differences:q} --stats {input.stats:q}"
-        " --fig6-histories {input.histories:q} --out-dir {params.out_dir:q} > {log:q} 2>&1"
+        " --fig6-histories {input.histories:q} --standoffs {params.standoffs}"
+        " --out-dir {params.out_dir:q} > {log:q} 2>&1"

@@ -4,6 +4,7 @@ keep-going: true
 printshellcmds: false
 rerun-incomplete: true
 rerun-triggers: [mtime, params, input, code]
-# The ILP scheduler re-solves over every ready job each round: with the study config's 800
-# jobs it took 0.3-0.4 of a core on 2 cores, greedy under 0.1 (top, same run, restarted).
+# The ILP scheduler re-solves over every ready job each round: on the study config (800
+# jobs) Snakemake's own process spent 2.5 s of CPU per finished job with it, 1.3 s with
+# greedy (the same run, restarted).
 scheduler: greedy

@@ -2,6 +2,8 @@
 bounding-box shortcut and the Views output contract (docs/data.md). Real open3d, no mocks."""
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -34,7 +36,7 @@ def head_on(distance: float) -> np.ndarray:
 
 def render(mesh, pose, k=K, width=W, height=H, bounds=True):
     scene = views.make_scene(mesh)
-    hull = mesh.convex_hull.vertices if bounds else None
+    hull = mesh.vertices if bounds else None  # as render_views: the vertices' window
     return next(views.render_depths(scene, pose[None], k, width, height, hull))
 
 
@@ -98,7 +100,7 @@ def test_hull_and_bounding_box_windows_equal_the_full_frame():
     poses = np.concatenate([poses, look_at(np.array([[0.4, 0.0, 0.0]]), np.array([0, 0.22, 0]))])
     scene = views.make_scene(mesh)
     full = [(d.copy(), c.copy()) for d, c in views.render_depths(scene, poses, K, W, H)]
-    for points in (views.box_corners(mesh.bounds), mesh.convex_hull.vertices):
+    for points in (views.box_corners(mesh.bounds), mesh.convex_hull.vertices, mesh.vertices):
         windows = views.pixel_windows(points, poses, K, W, H)
         assert np.all(windows[-2] == (0, H - 1, 0, W - 1))  # the view from inside
         for (depth, cosine), (full_depth, full_cosine) in zip(
@@ -108,6 +110,30 @@ def test_hull_and_bounding_box_windows_equal_the_full_frame():
             np.testing.assert_array_equal(cosine, full_cosine)
     # The last view sees the box, cut by the image border.
     assert np.count_nonzero(full_depth) > 0 and np.count_nonzero(full_depth[:, 0]) > 0
+
+
+def test_vertices_give_the_hull_window():
+    # render_views bounds each view by all vertices, not the convex hull's: the same window.
+    rng = np.random.default_rng(4)
+    poses = look_at(fibonacci_sphere(16, 0.6), np.zeros(3))
+    for mesh in (trimesh.creation.icosphere(3), trimesh.creation.annulus(0.02, 0.05, 0.03),
+                 trimesh.Trimesh(rng.normal(0, 0.04, (300, 3)),
+                                 rng.integers(0, 300, (200, 3)), process=False)):
+        np.testing.assert_array_equal(views.pixel_windows(mesh.vertices, poses, K, W, H),
+                                      views.pixel_windows(mesh.convex_hull.vertices, poses, K,
+                                                          W, H))
+
+
+def test_obj_read_as_trimesh_reads_it(tmp_path):
+    path = tmp_path / "mesh.obj"
+    mesh = trimesh.creation.torus(0.05, 0.015)
+    path.write_text(trimesh.exchange.obj.export_obj(mesh, include_texture=False))
+    ours, theirs = views.load_mesh(path), trimesh.load(path, force="mesh", process=False)
+    np.testing.assert_array_equal(ours.vertices, theirs.vertices)
+    np.testing.assert_array_equal(ours.faces, theirs.faces)
+    # Quads are left to trimesh, which splits them into triangles.
+    path.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")
+    assert views.load_mesh(path).faces.shape == (2, 3)
 
 
 def test_windows_of_a_hull_behind_or_beside_the_camera():
@@ -288,3 +314,15 @@ def test_rejected_object_gets_empty_views(tmp_path):
     data = np.load(out)
     assert data["depth"].shape == (0, SMALL["height"], SMALL["width"])
     assert len(data["points"]) == 0 and list(data["view_offsets"]) == [0]
+
+
+def test_render_imports_only_what_it_uses():
+    # A render job's start-up (docs/benchmarks.md): no trimesh, scipy, pandas or open3d's
+    # visualization (plotly, dash); a full `import open3d` afterwards still works.
+    code = ("import sys; from topgrasp import views; "
+            "heavy = {'trimesh', 'scipy', 'pandas', 'dash', 'plotly', 'open3d.visualization'}; "
+            "print(sorted(heavy & set(sys.modules))); import open3d; "
+            "assert open3d.geometry.PointCloud is views.o3d.geometry.PointCloud; "
+            "assert open3d.t.geometry.RaycastingScene is views.o3d.t.geometry.RaycastingScene")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

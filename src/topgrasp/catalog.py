@@ -1,10 +1,16 @@
-"""The catalog: every object's meta.json gathered into results/catalog.csv, one row each."""
+"""The catalog: every object's meta.json gathered into results/catalog.csv, one row each.
+
+Later stages import rejected_reason from here; pandas is imported only by the catalog job."""
+
+from __future__ import annotations
 
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from topgrasp import io, tracking
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 # Leading columns in this order; any others follow alphabetically.
 FIRST = ["object", "source", "group", "status", "reason", "repairs", "scale", "max_extent",
@@ -32,6 +38,8 @@ def run(args) -> None:
 
 
 def build_catalog(meta_paths) -> pd.DataFrame:
+    import pandas as pd
+
     table = pd.DataFrame([io.read_json(p) for p in meta_paths])
     rest = sorted(set(table.columns) - set(FIRST))
     table = table.reindex(columns=FIRST + rest)

@@ -1,5 +1,10 @@
 """Atomic file writing: every output goes to a temporary name in its folder, then is renamed,
-so an interrupted job never leaves a half-written file that looks finished."""
+so an interrupted job never leaves a half-written file that looks finished.
+
+pandas is imported only where a table is read: a job that writes no table (render) does not
+pay its half second of start-up."""
+
+from __future__ import annotations
 
 import json
 import os
@@ -7,9 +12,12 @@ import tempfile
 from collections.abc import Callable
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -52,6 +60,8 @@ def write_parquet(path, df: pd.DataFrame) -> None:
 def read_csv(path) -> pd.DataFrame:
     """A CSV this package wrote. Only empty fields are missing: an object named "nan", "NA"
     or "null" (a user's nan.obj) stays a name."""
+    import pandas as pd
+
     return pd.read_csv(path, keep_default_na=False, na_values=[""])
 
 
@@ -69,3 +79,21 @@ def write_npz(path, **arrays) -> None:
 
 def read_json(path):
     return json.loads(Path(path).read_text())
+
+
+def read_obj(path) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V,3 float64) and triangles (F,3 int64, from 0) of an OBJ file whose faces are
+    triangles: the `v` and `f` lines (texture and normal indices after a "/" are skipped), as
+    trimesh.load(path, process=False) reads them, without importing trimesh (a second).
+    Raises ValueError for a face that is not a triangle."""
+    vertices, faces = [], []
+    for line in Path(path).read_text().splitlines():
+        if line.startswith("v "):
+            vertices.extend(line.split()[1:4])  # x y z (a colour may follow)
+        elif line.startswith("f "):
+            corners = line[2:].split()
+            if len(corners) != 3:
+                raise ValueError(f"{path}: a face of {len(corners)} corners, not a triangle")
+            faces.extend(corner.split("/", 1)[0] for corner in corners)
+    return (np.array(vertices, dtype=np.float64).reshape(-1, 3),
+            np.array(faces, dtype=np.int64).reshape(-1, 3) - 1)

@@ -3,18 +3,23 @@ back-projected point clouds and per-view estimated normals (docs/data.md, Views)
 
 Depth comes from open3d ray casting with a pinhole camera, then passes through a structured-light
 sensor model (docs/views.md): axial Gaussian noise, disparity quantization, and dropout at
-grazing angles and depth edges, in that order."""
+grazing angles and depth edges, in that order.
+
+Imports are kept to what a render job uses (docs/benchmarks.md, Start-up): open3d's compute
+core (topgrasp.open3d_core), the mesh read as OBJ text, no trimesh, scipy or pandas."""
 
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
-import open3d as o3d
-import trimesh
 
 from topgrasp import tracking
 from topgrasp.catalog import rejected_reason
 from topgrasp.geometry import fibonacci_sphere, look_at
-from topgrasp.io import write_npz
+from topgrasp.io import read_obj, write_npz
+from topgrasp.open3d_core import open3d_core
+
+o3d = open3d_core()
 
 
 def intrinsics(camera: dict) -> np.ndarray:
@@ -24,14 +29,29 @@ def intrinsics(camera: dict) -> np.ndarray:
     )
 
 
-def load_mesh(mesh) -> trimesh.Trimesh:
-    """A trimesh from a path or a trimesh (multi-part files are concatenated)."""
-    if isinstance(mesh, trimesh.Trimesh):
-        return mesh
-    return trimesh.load(mesh, force="mesh", process=False)
+class Mesh(NamedTuple):
+    vertices: np.ndarray  # (V,3)
+    faces: np.ndarray  # (F,3) vertex indices
 
 
-def make_scene(mesh: trimesh.Trimesh) -> o3d.t.geometry.RaycastingScene:
+def load_mesh(mesh) -> Mesh:
+    """Vertices and triangles of a mesh given as a path or as a mesh object (a trimesh).
+    An OBJ file of triangles (mesh.obj) is read directly; other files by trimesh
+    (multi-part files are concatenated)."""
+    if hasattr(mesh, "faces"):
+        return Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces))
+    if str(mesh).lower().endswith(".obj"):
+        try:
+            return Mesh(*read_obj(mesh))
+        except ValueError:
+            pass  # polygons: trimesh triangulates them
+    import trimesh
+
+    loaded = trimesh.load(mesh, force="mesh", process=False)
+    return Mesh(np.asarray(loaded.vertices), np.asarray(loaded.faces))
+
+
+def make_scene(mesh: Mesh) -> "o3d.t.geometry.RaycastingScene":
     scene = o3d.t.geometry.RaycastingScene()
     scene.add_triangles(
         o3d.core.Tensor(np.ascontiguousarray(mesh.vertices, dtype=np.float32)),
@@ -234,7 +254,7 @@ def estimate_normals(points, eye, radius: float, max_nn: int):
 
 
 def render_views(mesh, config: dict, rng: np.random.Generator):
-    """The Views arrays of docs/data.md for a mesh (path or trimesh, object frame).
+    """The Views arrays of docs/data.md for a mesh (path or mesh object, object frame).
 
     config: the validated config (keys views, camera, noise); rng: the noise stream, seeded
     with the object's own seed."""
@@ -244,7 +264,9 @@ def render_views(mesh, config: dict, rng: np.random.Generator):
     K = intrinsics(cam)
     poses = look_at(fibonacci_sphere(vws["count"], vws["radius"]), np.zeros(3))
     # The hull's projection bounds the object's pixels tighter than its box's: fewer rays.
-    hull = mesh.convex_hull.vertices
+    # The vertices' projection has the same rectangle (a projection's extremes over the hull
+    # lie at hull vertices), so the hull itself is not computed.
+    hull = mesh.vertices
     images = render_depths(scene, poses, K, cam["width"], cam["height"], hull)
 
     depths, points, normals, pixels, offsets = [], [], [], [], [0]

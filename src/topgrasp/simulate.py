@@ -21,6 +21,8 @@ object's labels do not depend on which other objects are in the run."""
 
 import math
 import sys
+import tempfile
+import xml.etree.ElementTree as ElementTree
 from importlib import resources
 from pathlib import Path
 
@@ -93,8 +95,92 @@ def trial_poses(pos, quat, offsets, rotvecs, friction):
         yield *perturb_pose(pos, quat, offset, rotvec), float(scale)
 
 
+def read_pieces(obj_path) -> list[np.ndarray]:
+    """The vertices (N,3) of each piece (`o` group) of a V-HACD collision OBJ."""
+    pieces = []
+    for line in Path(obj_path).read_text().splitlines():
+        if line.startswith("o ") or (line.startswith("v ") and not pieces):
+            pieces.append([])
+        if line.startswith("v "):
+            pieces[-1].append(line.split()[1:4])
+    return [np.array(piece, dtype=float) for piece in pieces if piece]
+
+
+def merge_pieces(pieces: list[np.ndarray], limit: int) -> list[np.ndarray]:
+    """At most `limit` convex pieces covering `pieces`: while there are more, the two whose
+    joint convex hull adds the least volume to theirs are replaced by that hull (its
+    vertices). Pieces only grow, so the shape covers the original one."""
+    from scipy.spatial import ConvexHull  # only for an object over the limit
+
+    def hull(points):
+        h = ConvexHull(points, qhull_options="QJ")  # joggled: flat pieces have a hull too
+        return points[np.unique(h.vertices)], h.volume
+
+    pieces = [hull(piece) for piece in pieces]
+    added = {}  # (i, j) -> volume the merge of pieces i and j adds, for live pieces
+    live = list(range(len(pieces)))
+
+    def merged(i, j):
+        return hull(np.concatenate([pieces[i][0], pieces[j][0]]))
+
+    for a, i in enumerate(live):
+        for j in live[a + 1:]:
+            added[i, j] = merged(i, j)[1] - pieces[i][1] - pieces[j][1]
+    while len(live) > limit:
+        i, j = min(added, key=added.get)
+        pieces.append(merged(i, j))
+        live = [k for k in live if k not in (i, j)]
+        added = {pair: v for pair, v in added.items() if i not in pair and j not in pair}
+        new = len(pieces) - 1
+        for k in live:
+            added[k, new] = merged(k, new)[1] - pieces[k][1] - pieces[new][1]
+        live.append(new)
+    return [pieces[k][0] for k in live]
+
+
+def write_pieces(path, pieces: list[np.ndarray]) -> None:
+    """A collision OBJ of convex pieces, one `o` group each (faces: each piece's hull)."""
+    from scipy.spatial import ConvexHull
+
+    lines, first = [], 1
+    for k, piece in enumerate(pieces):
+        lines.append(f"o convex_{k}")
+        lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in piece]
+        lines += ["f {} {} {}".format(*(face + first))
+                  for face in ConvexHull(piece, qhull_options="QJ").simplices]
+        first += len(piece)
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def bounded_collision(object_urdf, limit: int, folder) -> str:
+    """`object_urdf`, or when its collision mesh has more than `limit` convex pieces, a copy
+    in `folder` whose collision mesh is merged down to `limit` (merge_pieces). limit 0: no
+    bound. Mass, inertia, friction and the visual mesh are the URDF's own."""
+    urdf = Path(object_urdf).resolve()
+    tree = ElementTree.parse(urdf)
+    meshes = tree.findall(".//collision/geometry/mesh")
+    if limit <= 0 or len(meshes) != 1:
+        return str(urdf)
+    source = urdf.parent / meshes[0].get("filename")
+    pieces = read_pieces(source)
+    if len(pieces) <= limit:
+        return str(urdf)
+    merged = Path(folder) / f"{source.stem}_{limit}.obj"
+    write_pieces(merged, merge_pieces(pieces, limit))
+    meshes[0].set("filename", str(merged))
+    for mesh in tree.findall(".//visual/geometry/mesh"):
+        mesh.set("filename", str(urdf.parent / mesh.get("filename")))
+    bounded = Path(folder) / urdf.name
+    tree.write(bounded)
+    return str(bounded)
+
+
 class GraspSimulator:
-    """One pybullet DIRECT client holding the hand and one object, reused for all its trials."""
+    """One pybullet DIRECT client holding the hand and one object, reused for all its trials.
+
+    The object's collision shape is bounded to `simulation.max_collision_pieces` convex
+    pieces (bounded_collision): the solver's work per step grows with the contacts, and an
+    object of many small pieces (pybullet_data's lego: 42) touches the fingers with many."""
 
     def __init__(self, object_urdf, config: dict):
         grip, sim = config["gripper"], config["simulation"]
@@ -132,8 +218,11 @@ class GraspSimulator:
             self.hand = p.loadURDF(str(urdf), flags=p.URDF_USE_INERTIA_FROM_FILE,
                                    physicsClientId=c)
         self._check_gripper()
-        self.object = p.loadURDF(str(object_urdf), flags=p.URDF_USE_INERTIA_FROM_FILE,
-                                 physicsClientId=c)
+        with tempfile.TemporaryDirectory(prefix="topgrasp-collision-") as folder:
+            # pybullet reads the meshes while loading: the folder may go afterwards.
+            urdf = bounded_collision(object_urdf, int(sim["max_collision_pieces"]), folder)
+            self.object = p.loadURDF(urdf, flags=p.URDF_USE_INERTIA_FROM_FILE,
+                                     physicsClientId=c)
         # pybullet places a base by its inertial frame: keep the pose it loaded at (URDF frame
         # at the origin) and put it back there before each trial.
         self.object_pose = p.getBasePositionAndOrientation(self.object, physicsClientId=c)

@@ -6,7 +6,8 @@ machines are noisy, the ratios are the figures. Run on a quiet machine.
     python benchmarks/run_all.py [--quick]    # --quick: skip the -j2 vs -j1 scaling run
 
 The scaling run generates the default config's data twice (about 15 minutes on 2 cores); the
-scale model reads the benchmark files of a finished `snakemake -j2 all` in results/.
+population benchmark simulates every object of the default config (about 8 minutes); the
+training-cost benchmark and the scale model read a finished `snakemake -j2 all` in results/.
 """
 
 import argparse
@@ -17,10 +18,13 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCHMARKS = [
+    ("Start-up of a data job", "bench_startup.py"),
     ("Physics labelling", "bench_simulate.py"),
+    ("Physics labelling over the population", "bench_population.py"),
     ("Rendering", "bench_render.py"),
     ("Templates", "bench_templates.py"),
     ("Training", "bench_training.py"),
+    ("Training job cost", "bench_train_cost.py"),
     ("Parallel scaling", "bench_scaling.py"),
     ("Scale model", "scale_model.py"),
 ]

@@ -1,9 +1,13 @@
-"""Scale model: per-object cost of each stage from a finished run, projected to another config.
+"""Scale model: per-object cost of each stage from a finished run, projected to other configs.
 
 Reads Snakemake's benchmark files (results/benchmarks/{rule}/*.tsv, one per job: wall seconds
 of a single-threaded job, i.e. core-seconds) and the output sizes of a finished run of
-`--measured` (default config/config.yaml), and scales each stage by how its work grows with
-the settings of `--target` (default config/paper.yaml):
+`--measured` (default config/config.yaml), and projects each stage to every `--target`
+(default config/study.yaml and config/paper.yaml).
+
+A data job costs a fixed part f (interpreter, imports, run record: bench_startup.py's figure
+per stage, read from results/bench/startup.json when that benchmark has run, else 0) and
+work that grows with the settings:
 
 | stage | work per object grows with |
 |---|---|
@@ -14,23 +18,33 @@ the settings of `--target` (default config/paper.yaml):
 | templates | views x hypotheses |
 | train (per job) | 1 (fixed optimizer steps) to its group's templates (scoring, forest) |
 
+Per-object costs spread widely (bench_population.py: a simulate job costs what its object's
+successful trials cost), and a target's objects are not mixed like the measured ones (the
+study config has 9 times the random blobs), so each object is projected from the measured
+objects of its own kind, (source, group), and a kind the measured run lacks from all its
+objects. Besides the core-hours, the table gives each stage's median, 90th percentile and
+longest projected job: on many cores the longest job, not the mean, bounds a stage's wall time.
+
 Training is counted per job (methods x groups x stand-offs x seeds), not per object; its
-projection is a range, as one run cannot tell the fixed from the data-bound part of a job. Disk is
-scaled the same way from the sizes of each output folder. Prints a Markdown table.
+projection is a range, as one run cannot tell the fixed from the data-bound part of a job.
+Disk is scaled the same way from the sizes of each output folder. Prints Markdown tables.
 
     python benchmarks/scale_model.py [--results results] [--measured config/config.yaml]
-        [--target config/paper.yaml]
+        [--target config/study.yaml config/paper.yaml]
 """
 
 import argparse
+import json
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from topgrasp.config import load_config_file
 from topgrasp.sources import list_objects
 
 ROOT = Path(__file__).resolve().parents[1]
+DATA_STAGES = ("preprocess", "render", "grasps", "simulate", "templates")
 
 
 def work(config: dict) -> dict:
@@ -48,36 +62,67 @@ DISK = {"meshes": "preprocess", "views": "render", "grasps": "grasps", "labels":
 
 
 def training_jobs(config: dict) -> int:
-    return 3 * 4 * 2 * len(config["training"]["seeds"])
+    training = config["training"]
+    return 3 * 4 * len(training.get("standoffs", [0, 1])) * len(training["seeds"])
 
 
 def folder_bytes(path: Path) -> int:
     return sum(f.stat().st_size for f in path.rglob("*") if f.is_file())
 
 
-def project(results: Path, measured: dict, target: dict) -> pd.DataFrame:
-    n_measured, n_target = len(list_objects(measured)), len(list_objects(target))
-    jobs = {"measured": training_jobs(measured), "target": training_jobs(target)}
+def job_seconds(results: Path, stage: str) -> pd.Series:
+    """Seconds of each job of `stage`, by the benchmark file's name (the object)."""
+    files = sorted((results / "benchmarks" / stage).glob("*.tsv"))
+    return pd.Series({f.stem: pd.read_csv(f, sep="\t")["s"].iloc[-1] for f in files},
+                     dtype=float)
+
+
+def kinds(config: dict) -> pd.Series:
+    objects = list_objects(config).set_index("object")
+    return objects["source"] + "/" + objects["group"]
+
+
+def project_stage(seconds: pd.Series, fixed: float, factor: float, measured_kinds: pd.Series,
+                  target_kinds: pd.Series) -> np.ndarray:
+    """Projected seconds of every target object's job: the fixed part plus the mean work of
+    the measured objects of its kind (all measured objects for a kind not measured), scaled."""
+    variable = (seconds - fixed).clip(lower=0)
+    by_kind = variable.groupby(measured_kinds.reindex(variable.index)).mean()
+    per_object = target_kinds.map(by_kind).fillna(variable.mean()).to_numpy()
+    return fixed + per_object * factor
+
+
+def project(results: Path, measured: dict, target: dict, fixed: dict) -> tuple:
+    measured_kinds, target_kinds = kinds(measured), kinds(target)
     w_measured, w_target = work(measured), work(target)
     rows = []
     for stage in w_measured:
-        files = sorted((results / "benchmarks" / stage).glob("*.tsv"))
-        if not files:
+        seconds = job_seconds(results, stage)
+        if seconds.empty:
             continue
-        seconds = pd.concat([pd.read_csv(f, sep="\t") for f in files])["s"]
-        count = jobs if stage == "train" else {"measured": n_measured, "target": n_target}
         factor = w_target[stage] / w_measured[stage]
-        # A training job's templates grow with the objects per group and with each object's.
-        upper = (n_target / n_measured * w_target["templates"] / w_measured["templates"]
-                 if stage == "train" else factor)
-        rows.append({"stage": stage, "jobs measured": len(files),
-                     "s per job measured": seconds.mean(), "work factor": factor,
-                     "core-h measured": seconds.sum() / 3600,
-                     "jobs target": count["target"],
-                     "core-h target": seconds.mean() * factor * count["target"] / 3600,
-                     "core-h target, upper": seconds.mean() * upper * count["target"] / 3600})
+        row = {"stage": stage, "jobs measured": len(seconds),
+               "s per job: median": seconds.median(),
+               "p90": seconds.quantile(0.9), "max": seconds.max(),
+               "core-h measured": seconds.sum() / 3600, "work factor": factor}
+        if stage == "train":
+            jobs = training_jobs(target)
+            # A training job's templates grow with the objects per group and each object's.
+            upper = (len(target_kinds) / len(measured_kinds) * w_target["templates"]
+                     / w_measured["templates"])
+            projected = np.full(jobs, seconds.mean())
+            row["core-h target, upper"] = seconds.mean() * upper * jobs / 3600
+        else:
+            projected = project_stage(seconds, fixed.get(stage, 0.0), factor, measured_kinds,
+                                      target_kinds)
+        row.update({"jobs target": len(projected), "core-h target": projected.sum() / 3600,
+                    "target s per job: median": np.median(projected),
+                    "target longest": projected.max()})
+        row.setdefault("core-h target, upper", row["core-h target"])
+        rows.append(row)
     table = pd.DataFrame(rows)
     disk = []
+    n_measured, n_target = len(measured_kinds), len(target_kinds)
     for folder, stage in DISK.items():
         size = folder_bytes(results / folder)
         disk.append({"folder": f"results/{folder}", "GB measured": size / 1e9,
@@ -90,22 +135,35 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--results", default=str(ROOT / "results"))
     parser.add_argument("--measured", default=str(ROOT / "config" / "config.yaml"))
-    parser.add_argument("--target", default=str(ROOT / "config" / "paper.yaml"))
+    parser.add_argument("--target", nargs="+", default=[str(ROOT / "config" / "study.yaml"),
+                                                        str(ROOT / "config" / "paper.yaml")])
+    parser.add_argument("--startup", default=str(ROOT / "results" / "bench" / "startup.json"),
+                        help="fixed cost per stage, written by bench_startup.py")
     args = parser.parse_args()
     measured = load_config_file(args.measured)
-    target = load_config_file(args.target)
-    table, disk, n_measured, n_target = project(Path(args.results), measured, target)
-    print(f"Measured: {args.measured} ({n_measured} objects) in {args.results}; "
-          f"projected: {args.target} ({n_target} objects).\n")
-    print(table.to_markdown(index=False, floatfmt=".3g"))
-    low, high = table["core-h target"].sum(), table["core-h target, upper"].sum()
-    print(f"\nProjected total: {low:.0f} to {high:.0f} core-hours (measured run: "
-          f"{table['core-h measured'].sum():.2f}). The data stages spread over any number "
-          f"of cores; the {int(table.iloc[-1]['jobs target'])} training jobs bound the wall "
-          "time from below.\n")
-    print(disk.to_markdown(index=False, floatfmt=".3g"))
-    print(f"\nProjected disk: {disk['GB target'].sum():.0f} GB (measured run: "
-          f"{disk['GB measured'].sum():.2f} GB).")
+    startup = Path(args.startup)
+    fixed = json.loads(startup.read_text()) if startup.exists() else {}
+    print(f"Fixed cost per data job (s), from {startup.name if fixed else 'nowhere: 0'}: "
+          + ", ".join(f"{k} {v:.2f}" for k, v in fixed.items()) + "\n")
+    for target_path in args.target:
+        target = load_config_file(target_path)
+        table, disk, n_measured, n_target = project(Path(args.results), measured, target,
+                                                    fixed)
+        print(f"Measured: {Path(args.measured).name} ({n_measured} objects) in {args.results}; "
+              f"projected: {Path(target_path).name} ({n_target} objects).\n")
+        print(table.to_markdown(index=False, floatfmt=".3g"))
+        low, high = table["core-h target"].sum(), table["core-h target, upper"].sum()
+        data = table[table["stage"].isin(DATA_STAGES)]
+        longest = data.loc[data["target longest"].idxmax()]
+        print(f"\nProjected total: {low:.1f} to {high:.1f} core-hours (measured run: "
+              f"{table['core-h measured'].sum():.2f}); data stages "
+              f"{data['core-h target'].sum():.1f} core-hours, longest data job "
+              f"{longest['target longest']:.0f} s ({longest['stage']}). The data stages spread "
+              f"over any number of cores; the {training_jobs(target)} training jobs bound the "
+              "wall time from below.\n")
+        print(disk.to_markdown(index=False, floatfmt=".3g"))
+        print(f"\nProjected disk: {disk['GB target'].sum():.0f} GB (measured run: "
+              f"{disk['GB measured'].sum():.2f} GB).\n")
 
 
 if __name__ == "__main__":

@@ -8,13 +8,18 @@ Sources (config `sources`, or `mesh_dir` alone when it is set):
 Non-bottle objects are spread over the small, medium and large groups by a seeded shuffle and
 later scaled so their largest extent falls in the group's range."""
 
+from __future__ import annotations
+
 import re
 import zlib
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 import pybullet_data
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 GROUPS = ("bottles", "small", "medium", "large")
 SIZE_GROUPS = ("small", "medium", "large")
@@ -62,6 +67,8 @@ def _user_objects(mesh_dir: Path) -> list[dict]:
     groups = {}
     groups_csv = mesh_dir / "groups.csv"
     if groups_csv.exists():
+        import pandas as pd  # here and in list_objects: preprocess imports SIZE_GROUPS only
+
         table = pd.read_csv(groups_csv)
         if not {"file", "group"} <= set(table.columns):
             raise ConfigError(f"mesh_dir: {groups_csv} needs the columns file,group")
@@ -130,5 +137,7 @@ def list_objects(config: dict) -> pd.DataFrame:
         else:
             low, high = config["size_range"][group]
             row["target_extent"] = float(np.random.default_rng(row["seed"]).uniform(low, high))
+    import pandas as pd
+
     table = pd.DataFrame(rows).reindex(columns=COLUMNS)
     return table.sort_values("object", kind="stable").reset_index(drop=True)

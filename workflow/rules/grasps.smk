@@ -10,6 +10,8 @@ rule grasps:
         "../envs/topgrasp.yaml"
     log:
         "logs/grasps/{object}.log",
+    benchmark:
+        "results/benchmarks/grasps/{object}.tsv"
     shell:
         "topgrasp grasps --config {params.config:q} --seed {params.seed}"
         " --mesh {input:q}/mesh.obj --out {output:q} > {log:q} 2>&1"

@@ -1,0 +1,149 @@
+"""Where a training job's time goes: one `topgrasp train` job, timed by part.
+
+Runs the CNN and the ranking job of one (group, stand-off 0, seed 0) on the training arrays of
+a finished run (`--data`, default results/dataset), each in a fresh process as Snakemake runs
+it (one thread, tracked in a temporary MLflow store as in a run), with the real functions
+wrapped by timers (exclusive time: a part called inside another counts once):
+
+- start-up: the imports of `topgrasp train` (torch, pandas, topgrasp) before the job begins;
+- data: opening the memory-mapped arrays and index, reading fold subsets into memory, and
+  gathering each mini-batch from the map into a tensor;
+- forward, backward, optimizer: the learning itself (every training step, 3 cross-validation
+  models and the final one);
+- sampler: the ranking sampler's sampling and updates and the Eq. 7 loss;
+- scoring: predict() over held-out folds, the training and the test set; τ and top-1;
+- model file and MLflow: the model file, the run's metrics and the model logged to MLflow;
+- other: the rest of the job's wall time.
+
+    python benchmarks/bench_train_cost.py [--group medium] [--data results/dataset]
+"""
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PARTS = ("start-up", "data", "forward", "backward", "optimizer", "sampler", "scoring",
+         "model file", "MLflow", "other")
+
+
+class Timers:
+    """Exclusive time per label of wrapped callables."""
+
+    def __init__(self):
+        self.total, self.calls, self.stack = defaultdict(float), defaultdict(int), []
+
+    def wrap(self, owner, name: str, label: str) -> None:
+        real = getattr(owner, name)
+
+        def timed(*args, **kwargs):
+            start = time.perf_counter()
+            self.stack.append(0.0)
+            try:
+                return real(*args, **kwargs)
+            finally:
+                elapsed = time.perf_counter() - start
+                self.total[label] += elapsed - self.stack.pop()
+                self.calls[label] += 1
+                if self.stack:
+                    self.stack[-1] += elapsed
+
+        setattr(owner, name, timed)
+
+
+def job(argv: list, out: Path) -> None:
+    """In the child process: import, wrap, run the job, write the timings to `out`."""
+    start = time.perf_counter()
+    import torch
+
+    from topgrasp import cli, evaluate, model_file, models, ranking, tracking, train
+    from topgrasp.config import load_config_file
+
+    imports = time.perf_counter() - start
+    timers = Timers()
+    for owner, name, label in [
+        (train.Split, "__init__", "data"), (train.Split, "subset", "data"),
+        (ranking, "_batch", "data"),
+        (models.GraspCNN, "forward", "forward"), (torch.Tensor, "backward", "backward"),
+        (torch.optim.Adam, "step", "optimizer"),
+        (ranking.TopRankSampler, "sample", "sampler"),
+        (ranking.TopRankSampler, "update", "sampler"), (ranking, "eq7_loss", "sampler"),
+        (ranking, "predict", "scoring"), (train, "choose_threshold", "scoring"),
+        (train, "top1_accuracy", "scoring"), (evaluate, "object_folds", "scoring"),
+        (model_file, "save", "model file"),
+        (tracking, "log_model", "MLflow"), (tracking.JobRun, "metrics", "MLflow"),
+        (tracking.JobRun, "params", "MLflow"), (tracking.JobRun, "artifact", "MLflow"),
+    ]:
+        timers.wrap(owner, name, label)
+    config = load_config_file(ROOT / "config" / "config.yaml")
+    tracking.start_invocation(config, "bench_train_cost")  # a store in this folder
+    begin = time.perf_counter()
+    cli.main(argv)
+    wall = time.perf_counter() - begin
+    parts = {"start-up": imports, **timers.total}
+    parts["other"] = wall - sum(timers.total.values())
+    out.write_text(json.dumps({"parts": parts, "calls": timers.calls, "wall": wall + imports}))
+
+
+def method_config(config: dict, method: str) -> str:
+    """The train rule's --config for `method` (workflow/rules/common.smk, method_config)."""
+    from topgrasp.train import DATA_SETTINGS
+
+    training = config["training"]
+    own = {"forest": ["forest"], "cnn": ["cnn", "classifier"], "ranking": ["cnn", "ranking"]}
+    keys = ["device", "threads", "cv_folds", *own[method]]
+    return json.dumps({"seed": config["seed"], **{k: config[k] for k in DATA_SETTINGS},
+                       "training": {k: training[k] for k in keys}}, sort_keys=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--group", default="medium")
+    parser.add_argument("--data", type=Path, default=ROOT / "results" / "dataset")
+    parser.add_argument("--methods", nargs="+", default=["cnn", "ranking"])
+    args = parser.parse_args()
+    if not (args.data / "stats.csv").exists():
+        print(f"no training arrays in {args.data}: run `snakemake -j2 all` first")
+        return
+    from topgrasp.config import load_config_file
+
+    config = load_config_file(ROOT / "config" / "config.yaml")
+    print(f"one training job per method: group {args.group}, stand-off 0, seed 0, "
+          f"{config['training']['cv_folds']} cross-validation models + the final one, "
+          f"1 thread; data {args.data}")
+    print(f"{'part':12s} " + " ".join(f"{m:>16s}" for m in args.methods))
+    results = {}
+    for method in args.methods:
+        with tempfile.TemporaryDirectory(prefix="bench-train-") as tmp:
+            argv = ["train", "--config", method_config(config, method), "--method", method,
+                    "--group", args.group, "--standoff", "0", "--seed", "0",
+                    "--data", str(args.data.resolve()), "--model", f"{tmp}/model",
+                    "--metrics", f"{tmp}/metrics.json", "--threads", "1"]
+            out = Path(tmp) / "timings.json"
+            code = (f"import sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); "
+                    f"import bench_train_cost as b; from pathlib import Path; "
+                    f"b.job({argv!r}, Path({str(out)!r}))")
+            subprocess.run([sys.executable, "-c", code], cwd=tmp, check=True,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            results[method] = json.loads(out.read_text())
+    for part in PARTS:
+        cells = []
+        for method in args.methods:
+            seconds, wall = results[method]["parts"].get(part, 0.0), results[method]["wall"]
+            cells.append(f"{seconds:7.2f} s {seconds / wall:5.1%}")
+        print(f"{part:12s} " + " ".join(f"{c:>16s}" for c in cells))
+    for method in args.methods:
+        r = results[method]
+        learning = sum(r["parts"].get(k, 0.0) for k in ("forward", "backward", "optimizer"))
+        print(f"{method}: wall {r['wall']:.1f} s, learning (forward + backward + optimizer) "
+              f"{learning:.1f} s = {learning / r['wall']:.0%}; {r['calls'].get('optimizer', 0)} "
+              f"optimizer steps, {r['calls'].get('scoring', 0)} scoring calls")
+
+
+if __name__ == "__main__":
+    main()

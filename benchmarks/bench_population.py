@@ -10,7 +10,9 @@ simulate job draws, under two settings side by side:
 Per object it prints trials per second, physics steps per trial, milliseconds per step,
 contacts per step (hand-object contact points after each step, on the first 8 grasps' trials),
 convex pieces, the share of successful trials, and the simulate job's trial-loop time
-projected to all its grasps (set-up + loop x all / sampled). Then the distribution of the
+projected to all its grasps (set-up + loop x all / sampled), all in CPU seconds of the
+benchmark's process, so that other work on the machine does not enter the figures (pybullet
+steps on one thread: on an idle core CPU and wall time agree). Then the distribution of the
 projected per-object times (median, 90th percentile, max / median) and the total, before and
 after, with their targets; and, on the five slowest objects (before), how often each
 setting's labels (p > labels.threshold) agree with the careful setting's (bench_simulate.CAREFUL,
@@ -79,12 +81,13 @@ def contacts_per_step(sim: GraspSimulator, poses: list) -> float:
 
 
 def measure(urdf: Path, poses: list, config: dict, contact_trials: int) -> dict:
-    start = time.perf_counter()
+    """Trial outcomes and the CPU time (pybullet runs on one thread) of set-up and trials."""
+    start = time.process_time()
     with GraspSimulator(urdf, config) as sim:
-        setup = time.perf_counter() - start
-        start = time.perf_counter()
+        setup = time.process_time() - start
+        start = time.process_time()
         results = [sim.trial(*pose) for pose in poses]
-        loop = time.perf_counter() - start
+        loop = time.process_time() - start
         contacts = contacts_per_step(sim, poses[:contact_trials])
     steps = np.array([r[1] for r in results])
     success = np.array([r[0] == "success" for r in results])
@@ -195,9 +198,8 @@ def main() -> None:
     agree = {name: [] for name in variants}
     for name in chosen:
         urdf, poses, result = kept[name]
-        start = time.perf_counter()
         slow = measure(urdf, poses, careful, 0)
-        careful_time = time.perf_counter() - start
+        careful_time = slow["loop"]
         cells = []
         for variant, cfg in variants.items():
             run = result.get(variant) or measure(urdf, poses, cfg, 0)

@@ -19,11 +19,11 @@ import argparse
 import filecmp
 import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 from topgrasp.config import load_config_file
@@ -35,15 +35,15 @@ HEAVY = ("pandas", "pyarrow", "trimesh", "scipy", "open3d.visualization", "open3
 OBJECT = "duck"
 
 # In a fresh process: run the job once (cold), then once more (warm: the work alone); print
-# the warm time and the heavy modules the job imported.
+# the warm CPU time and the heavy modules the job imported.
 PROBE = """
 import json, sys, time
 from topgrasp.cli import main
 argv = json.loads(sys.argv[1])
 main(argv)
-start = time.perf_counter()
+start = time.process_time()
 main(argv)
-warm = time.perf_counter() - start
+warm = time.process_time() - start
 heavy = [m for m in json.loads(sys.argv[2]) if m in sys.modules]
 print(json.dumps({"warm": warm, "heavy": heavy}))
 """
@@ -95,13 +95,18 @@ def environment(src: Path | None, spool: Path) -> dict:
     return env
 
 
+def children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def time_job(argv: list, env: dict, repeat: int) -> dict:
     walls = []
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = children_cpu()
         subprocess.run([sys.executable, "-m", "topgrasp.cli", *argv], env=env, check=True,
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        walls.append(time.perf_counter() - start)
+        walls.append(children_cpu() - start)
     probe = [json.loads(subprocess.run(
         [sys.executable, "-c", PROBE, json.dumps(argv), json.dumps(HEAVY)], env=env,
         check=True, capture_output=True, text=True).stdout.splitlines()[-1])
@@ -148,9 +153,9 @@ def main() -> None:
                 if k in files["before"] and filecmp.cmp(files["after"][k], files["before"][k],
                                                         shallow=False)]
 
-    print(f"fixed cost of a data job (s): wall time of `python -m topgrasp.cli STAGE` on "
-          f"{OBJECT} less the same call warm; best of {args.repeat}; before = {before[:10]}; "
-          f"load average {load:.1f}")
+    print(f"fixed cost of a data job (CPU s): `python -m topgrasp.cli STAGE` on {OBJECT} less "
+          f"the same call warm; best of {args.repeat}; before = {before[:10]}; load average "
+          f"{load:.1f}")
     print(f"{'stage':11s} {'before':>7s} {'after':>7s} {'ratio':>6s}   {'work':>5s}   "
           "heavy imports after (before)")
     for stage in results["after"]:

@@ -164,7 +164,8 @@ def main() -> None:
                      "pieces": pieces, "steps": b["steps"].mean(),
                      "success": b["success"].mean(), "before": job["before"],
                      "after": job["after"]})
-        ms = [1e3 * r["loop"] / max(r["steps"].sum(), 1) for r in (b, a)]
+        ms = [1e3 * r["loop"] / r["steps"].sum() if r["steps"].sum() else np.nan
+              for r in (b, a)]
         print(f"{row.object:14s} {row.group:8s} {pieces:3d}>{after_pieces:<3d} "
               f"{len(poses) / b['loop']:7.1f}|{len(poses) / a['loop']:7.1f} "
               f"{b['steps'].mean():11.1f} {ms[0]:6.3f}|{ms[1]:6.3f} "

@@ -13,7 +13,10 @@ wrapped by timers (exclusive time: a part called inside another counts once):
 - sampler: the ranking sampler's sampling and updates and the Eq. 7 loss;
 - scoring: predict() over held-out folds, the training and the test set; τ and top-1;
 - model file and MLflow: the model file, the run's metrics and the model logged to MLflow;
-- other: the rest of the job's wall time.
+- other: the rest of the job's time.
+
+All in CPU seconds of the job's process (torch on one thread: on an idle core CPU and wall
+time agree), so that other work on the machine does not enter the figures.
 
     python benchmarks/bench_train_cost.py [--group medium] [--data results/dataset]
 """
@@ -42,12 +45,12 @@ class Timers:
         real = getattr(owner, name)
 
         def timed(*args, **kwargs):
-            start = time.perf_counter()
+            start = time.process_time()
             self.stack.append(0.0)
             try:
                 return real(*args, **kwargs)
             finally:
-                elapsed = time.perf_counter() - start
+                elapsed = time.process_time() - start
                 self.total[label] += elapsed - self.stack.pop()
                 self.calls[label] += 1
                 if self.stack:
@@ -58,13 +61,13 @@ class Timers:
 
 def job(argv: list, out: Path) -> None:
     """In the child process: import, wrap, run the job, write the timings to `out`."""
-    start = time.perf_counter()
+    start = time.process_time()
     import torch
 
     from topgrasp import cli, evaluate, model_file, models, ranking, tracking, train
     from topgrasp.config import load_config_file
 
-    imports = time.perf_counter() - start
+    imports = time.process_time() - start
     timers = Timers()
     for owner, name, label in [
         (train.Split, "__init__", "data"), (train.Split, "subset", "data"),
@@ -82,9 +85,9 @@ def job(argv: list, out: Path) -> None:
         timers.wrap(owner, name, label)
     config = load_config_file(ROOT / "config" / "config.yaml")
     tracking.start_invocation(config, "bench_train_cost")  # a store in this folder
-    begin = time.perf_counter()
+    begin = time.process_time()
     cli.main(argv)
-    wall = time.perf_counter() - begin
+    wall = time.process_time() - begin
     parts = {"start-up": imports, **timers.total}
     parts["other"] = wall - sum(timers.total.values())
     out.write_text(json.dumps({"parts": parts, "calls": timers.calls, "wall": wall + imports}))
@@ -140,7 +143,7 @@ def main() -> None:
     for method in args.methods:
         r = results[method]
         learning = sum(r["parts"].get(k, 0.0) for k in ("forward", "backward", "optimizer"))
-        print(f"{method}: wall {r['wall']:.1f} s, learning (forward + backward + optimizer) "
+        print(f"{method}: {r['wall']:.1f} CPU s, learning (forward + backward + optimizer) "
               f"{learning:.1f} s = {learning / r['wall']:.0%}; {r['calls'].get('optimizer', 0)} "
               f"optimizer steps, {r['calls'].get('scoring', 0)} scoring calls")
 

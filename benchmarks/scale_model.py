@@ -23,7 +23,9 @@ successful trials cost), and a target's objects are not mixed like the measured 
 study config has 9 times the random blobs), so each object is projected from the measured
 objects of its own kind, (source, group), and a kind the measured run lacks from all its
 objects. Besides the core-hours, the table gives each stage's median, 90th percentile and
-longest projected job: on many cores the longest job, not the mean, bounds a stage's wall time.
+longest measured job and the target's median and longest (the costliest measured object with
+the target's settings): on many cores the longest job, not the mean, bounds a stage's wall
+time.
 
 Training is counted per job (methods x groups x stand-offs x seeds), not per object; its
 projection is a range, as one run cannot tell the fixed from the data-bound part of a job.
@@ -112,12 +114,14 @@ def project(results: Path, measured: dict, target: dict, fixed: dict) -> tuple:
                      / w_measured["templates"])
             projected = np.full(jobs, seconds.mean())
             row["core-h target, upper"] = seconds.mean() * upper * jobs / 3600
+            longest = seconds.max()
         else:
-            projected = project_stage(seconds, fixed.get(stage, 0.0), factor, measured_kinds,
-                                      target_kinds)
+            f = fixed.get(stage, 0.0)
+            projected = project_stage(seconds, f, factor, measured_kinds, target_kinds)
+            longest = f + max(seconds.max() - f, 0.0) * factor  # the costliest object seen
         row.update({"jobs target": len(projected), "core-h target": projected.sum() / 3600,
                     "target s per job: median": np.median(projected),
-                    "target longest": projected.max()})
+                    "target longest": longest})
         row.setdefault("core-h target, upper", row["core-h target"])
         rows.append(row)
     table = pd.DataFrame(rows)

@@ -197,6 +197,7 @@ def main() -> None:
     print(f"  {'object':14s} " + " ".join(f"{name:>14s}" for name in variants)
           + f" {'careful x':>10s}")
     agree = {name: [] for name in variants}
+    cost = {name: 0.0 for name in variants}
     for name in chosen:
         urdf, poses, result = kept[name]
         slow = measure(urdf, poses, careful, 0)
@@ -204,6 +205,7 @@ def main() -> None:
         cells = []
         for variant, cfg in variants.items():
             run = result.get(variant) or measure(urdf, poses, cfg, 0)
+            cost[variant] += run["loop"]
             agree[variant].append(agreement(run["success"], slow["success"], trials, threshold))
             cells.append(f"{agree[variant][-1].mean():13.1%}"
                          f"{'' if variant in result else '*'}")
@@ -211,6 +213,8 @@ def main() -> None:
         print(f"  {name:14s} " + " ".join(cells) + f" {slowdown:9.1f}x")
     print(f"  {'all':14s} " + " ".join(f"{np.concatenate(v).mean():14.1%}" for v in agree.values())
           + "   (target >= 95%)")
+    print(f"  {'CPU time':14s} " + " ".join(f"{cost[v] / cost['after']:13.2f}x" for v in cost)
+          + "   (of after's, these objects' trials)")
     print(f"load average at the end {os.getloadavg()[0]:.1f}")
 
 

@@ -127,7 +127,8 @@ def main() -> None:
                         "of HEAD and main)")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--json", type=Path, default=ROOT / "results" / "bench" / "startup.json",
-                        help="where to write the fixed cost per stage (for scale_model.py)")
+                        help="where to write the fixed cost per stage, before and after (for "
+                        "scale_model.py)")
     args = parser.parse_args()
     config = load_config_file(ROOT / "config" / "config.yaml")
     before = args.before or subprocess.run(
@@ -165,8 +166,9 @@ def main() -> None:
               f"   {a['warm']:5.2f}   {', '.join(a['heavy'])}"
               + (f" (and {', '.join(dropped)})" if dropped else ""))
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({stage: round(r["fixed"], 3)
-                                     for stage, r in results["after"].items()}, indent=2) + "\n")
+    args.json.write_text(json.dumps({side: {stage: round(r["fixed"], 3)
+                                            for stage, r in results[side].items()}
+                                     for side in results}, indent=2) + "\n")
     worst = max(r["fixed"] for r in results["after"].values())
     print(f"largest fixed cost after: {worst:.2f} s   (target <= 1 s)")
     differ = sorted(set(map(str, files["after"])) - set(same))

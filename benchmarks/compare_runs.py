@@ -111,9 +111,12 @@ def main() -> None:
         print(f"  labels p > {threshold} agree on {agree.mean():.1%} of the {len(agree)} grasps "
               "of the objects whose labels differ")
     for table in ("table5.md", "table5_standoff1.md"):
-        same = before.get(table) == after.get(table)
+        if table not in before or table not in after:
+            print(f"{table}: not made by both runs")
+            continue
+        same = before[table] == after[table]
         print(f"{table}: {'the same' if same else 'differs'}")
-        if not same and table in after:
+        if not same:
             print("before:\n" + before[table].decode() + "after:\n" + after[table].decode())
 
 

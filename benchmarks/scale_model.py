@@ -1,13 +1,16 @@
 """Scale model: per-object cost of each stage from a finished run, projected to other configs.
 
-Reads Snakemake's benchmark files (results/benchmarks/{rule}/*.tsv, one per job: wall seconds
-of a single-threaded job, i.e. core-seconds) and the output sizes of a finished run of
-`--measured` (default config/config.yaml), and projects each stage to every `--target`
-(default config/study.yaml and config/paper.yaml).
+Reads Snakemake's benchmark files (results/benchmarks/{rule}/*.tsv, one per job: its CPU
+seconds, i.e. core-seconds, which other work on a busy machine does not inflate as it does
+the wall seconds) and the output sizes of a finished run of `--measured` (default
+config/config.yaml), and projects each stage to every `--target` (default config/study.yaml
+and config/paper.yaml).
 
-A data job costs a fixed part f (interpreter, imports, run record: bench_startup.py's figure
+A data job costs a fixed part f (interpreter, imports, run record: bench_startup.py's figures
 per stage, read from results/bench/startup.json when that benchmark has run, else 0) and
-work that grows with the settings:
+work that grows with the settings. A run made by the code before the start-up work
+(`--measured-code before`) has its jobs' "before" fixed cost taken off, and every projection
+adds this code's ("after"):
 
 | stage | work per object grows with |
 |---|---|
@@ -73,9 +76,9 @@ def folder_bytes(path: Path) -> int:
 
 
 def job_seconds(results: Path, stage: str) -> pd.Series:
-    """Seconds of each job of `stage`, by the benchmark file's name (the object)."""
+    """CPU seconds of each job of `stage`, by the benchmark file's name (the object)."""
     files = sorted((results / "benchmarks" / stage).glob("*.tsv"))
-    return pd.Series({f.stem: pd.read_csv(f, sep="\t")["s"].iloc[-1] for f in files},
+    return pd.Series({f.stem: pd.read_csv(f, sep="\t")["cpu_time"].iloc[-1] for f in files},
                      dtype=float)
 
 
@@ -84,17 +87,17 @@ def kinds(config: dict) -> pd.Series:
     return objects["source"] + "/" + objects["group"]
 
 
-def project_stage(seconds: pd.Series, fixed: float, factor: float, measured_kinds: pd.Series,
+def project_stage(variable: pd.Series, fixed: float, factor: float, measured_kinds: pd.Series,
                   target_kinds: pd.Series) -> np.ndarray:
     """Projected seconds of every target object's job: the fixed part plus the mean work of
     the measured objects of its kind (all measured objects for a kind not measured), scaled."""
-    variable = (seconds - fixed).clip(lower=0)
     by_kind = variable.groupby(measured_kinds.reindex(variable.index)).mean()
     per_object = target_kinds.map(by_kind).fillna(variable.mean()).to_numpy()
     return fixed + per_object * factor
 
 
-def project(results: Path, measured: dict, target: dict, fixed: dict) -> tuple:
+def project(results: Path, measured: dict, target: dict, fixed: dict,
+            measured_fixed: dict) -> tuple:
     measured_kinds, target_kinds = kinds(measured), kinds(target)
     w_measured, w_target = work(measured), work(target)
     rows = []
@@ -117,8 +120,9 @@ def project(results: Path, measured: dict, target: dict, fixed: dict) -> tuple:
             longest = seconds.max()
         else:
             f = fixed.get(stage, 0.0)
-            projected = project_stage(seconds, f, factor, measured_kinds, target_kinds)
-            longest = f + max(seconds.max() - f, 0.0) * factor  # the costliest object seen
+            variable = (seconds - measured_fixed.get(stage, 0.0)).clip(lower=0)
+            projected = project_stage(variable, f, factor, measured_kinds, target_kinds)
+            longest = f + variable.max() * factor  # the costliest object seen
         row.update({"jobs target": len(projected), "core-h target": projected.sum() / 3600,
                     "target s per job: median": np.median(projected),
                     "target longest": longest})
@@ -143,16 +147,20 @@ def main() -> None:
                                                         str(ROOT / "config" / "paper.yaml")])
     parser.add_argument("--startup", default=str(ROOT / "results" / "bench" / "startup.json"),
                         help="fixed cost per stage, written by bench_startup.py")
+    parser.add_argument("--measured-code", choices=("before", "after"), default="after",
+                        help="which code made the measured run: its fixed cost is taken off")
     args = parser.parse_args()
     measured = load_config_file(args.measured)
     startup = Path(args.startup)
-    fixed = json.loads(startup.read_text()) if startup.exists() else {}
-    print(f"Fixed cost per data job (s), from {startup.name if fixed else 'nowhere: 0'}: "
-          + ", ".join(f"{k} {v:.2f}" for k, v in fixed.items()) + "\n")
+    costs = json.loads(startup.read_text()) if startup.exists() else {}
+    fixed, measured_fixed = costs.get("after", {}), costs.get(args.measured_code, {})
+    print(f"Fixed cost per data job (CPU s), from {startup.name if fixed else 'nowhere: 0'}: "
+          + ", ".join(f"{k} {v:.2f}" for k, v in fixed.items())
+          + f"; taken off the measured jobs: {args.measured_code}'s\n")
     for target_path in args.target:
         target = load_config_file(target_path)
         table, disk, n_measured, n_target = project(Path(args.results), measured, target,
-                                                    fixed)
+                                                    fixed, measured_fixed)
         print(f"Measured: {Path(args.measured).name} ({n_measured} objects) in {args.results}; "
               f"projected: {Path(target_path).name} ({n_target} objects).\n")
         print(table.to_markdown(index=False, floatfmt=".3g"))

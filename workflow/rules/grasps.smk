@@ -5,6 +5,8 @@ rule grasps:
         "results/grasps/{object}.parquet",
     log:
         "logs/grasps/{object}.log",
+    benchmark:
+        "results/benchmarks/grasps/{object}.tsv"
     conda:
         "../envs/topgrasp.yaml"
     params:

@@ -234,6 +234,6 @@ def test_number_of_views_reruns_rendering_onward_not_meshes_or_simulation(smoke_
 def test_same_config_and_seed_give_byte_identical_data_and_table5(smoke_runs):
     first, second = smoke_runs
     files = sorted(p.relative_to(first) for pattern in REPRODUCED for p in first.glob(pattern))
-    assert len(files) == 1 + 2 * 8 + 2
+    assert len(files) == 1 + 2 * 8 + 2 + 2  # catalog, grasps and labels, Table 5s, evaluation
     for relative in files:
         assert (first / relative).read_bytes() == (second / relative).read_bytes(), relative

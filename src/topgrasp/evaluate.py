@@ -202,9 +202,9 @@ def run(args) -> None:
     settings = args.config["evaluation"]
     tables = [score_file_sets(pd.read_parquet(path), settings["precision_at"])
               for path in args.scores]
-    sets = pd.concat([t for t in tables if len(t)], ignore_index=True) if any(
-        len(t) for t in tables) else pd.DataFrame(columns=["method", "group", "standoff",
-                                                           "seed", "split", "set", "object"])
+    empty = pd.DataFrame(columns=["method", "group", "standoff", "seed", "split", "set",
+                                  "object"])  # no group had training data
+    sets = pd.concat([t for t in tables if len(t)] or [empty], ignore_index=True)
     summary, differences = summarize(sets, settings, args.config["seed"])
     io.write_parquet(args.sets, sets)
     io.write_csv(args.summary, summary)

@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from topgrasp import io, tracking  # noqa: E402
-from topgrasp.evaluate import BASELINES, OURS  # noqa: E402
+from topgrasp.evaluate import OURS  # noqa: E402
 from topgrasp.sources import GROUPS  # noqa: E402
 
 ROWS = {"forest": "Forest", "cnn": "CNN", "ranking": "OURS"}
@@ -46,16 +46,26 @@ def cell(found: dict, key: tuple) -> str:
     return "n/a" if row is None else number(row.value, row.low, row.high)
 
 
+def data_metric(found: dict, group: str, standoff: int, metric: str):
+    """A metric of the test sets themselves (always_negative, has_positive, oracle_p,
+    random_p): the same under every method, so the first method that has it; None if none."""
+    rows = [row for (g, k, _, m), row in found.items() if (g, k, m) == (group, standoff, metric)]
+    return rows[0] if rows else None
+
+
 def data_rows(found: dict, group: str, standoff: int) -> tuple[str, str]:
-    """`always negative` and `sets with a positive` of a group: properties of its test sets,
-    the same under every method (taken from the first method evaluated)."""
-    for method in (OURS, *BASELINES, *sorted({key[2] for key in found})):
-        row = found.get((group, standoff, method, "has_positive"))
-        if row is not None:
-            always = found[group, standoff, method, "always_negative"]
-            count = int(round(row.value * row.sets))
-            return number(always.value, always.low, always.high), f"{count} of {row.sets}"
-    return "n/a", "n/a"
+    """`always negative` and `sets with a positive` of a group."""
+    always = data_metric(found, group, standoff, "always_negative")
+    positive = data_metric(found, group, standoff, "has_positive")
+    if always is None:
+        return "n/a", "n/a"
+    count = int(round(positive.value * positive.sets))
+    return number(always.value, always.low, always.high), f"{count} of {positive.sets}"
+
+
+def data_cell(found: dict, group: str, standoff: int, metric: str) -> str:
+    row = data_metric(found, group, standoff, metric)
+    return "n/a" if row is None else number(row.value, row.low, row.high)
 
 
 def table5(summary, differences, stats, standoff: int) -> pd.DataFrame:
@@ -98,8 +108,8 @@ def metrics_table(summary: pd.DataFrame, max_k: int) -> pd.DataFrame:
             for bound, metric in (("oracle", "oracle_p"), ("random pick", "random_p")):
                 rows.append({"stand-off": standoff, "group": group, "method": bound,
                              **{label: "" for label in columns.values()},
-                             METRIC_COLUMNS["top_p"]: cell(found, (group, standoff,
-                                                                   methods[0], metric))})
+                             METRIC_COLUMNS["top_p"]: data_cell(found, group, standoff,
+                                                                metric)})
     return pd.DataFrame(rows)
 
 
@@ -136,10 +146,10 @@ def draw_intervals(summary: pd.DataFrame, standoff: int, path: Path) -> None:
                 error = [[row.value - row.low], [row.high - row.value]]
                 ax.errorbar(x, row.value, yerr=error if np.isfinite(row.low) else None,
                             fmt="o", capsize=4, color=f"C{x}")
-        floor = next((found[group, standoff, m, "always_negative"].value for m in ROWS
-                      if (group, standoff, m, "always_negative") in found), np.nan)
-        if np.isfinite(floor):
-            ax.axhline(floor, color="gray", linestyle="--", linewidth=1, label="always negative")
+        floor = data_metric(found, group, standoff, "always_negative")
+        if floor is not None and np.isfinite(floor.value):
+            ax.axhline(floor.value, color="gray", linestyle="--", linewidth=1,
+                       label="always negative")
         ax.set_xticks(range(len(ROWS)), list(ROWS.values()))
         ax.set_xlim(-0.6, len(ROWS) - 0.4)
         ax.set_title(group.capitalize())

@@ -32,7 +32,7 @@ wildcard_constraints:
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/meshes.smk"
-include: "workflow/rules/views.smk"
+include: "workflow/rules/render.smk"
 include: "workflow/rules/grasps.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/templates.smk"

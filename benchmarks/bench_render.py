@@ -1,4 +1,4 @@
-"""Depth rendering speed: pybullet's TinyRenderer against open3d ray casting (topgrasp.views).
+"""Depth rendering speed: pybullet's TinyRenderer against open3d ray casting (topgrasp.render).
 
 Scene: pybullet_data's duck, centred on its centroid and scaled to 10 cm, seen from 16 views
 on a 0.6 m sphere by a 640x480 camera (fx = fy = 525). Prints ms per view for each renderer,
@@ -18,13 +18,13 @@ import pybullet as p
 import pybullet_data
 import trimesh
 
-from topgrasp import views
+from topgrasp import render
 from topgrasp.config import load_config
 from topgrasp.geometry import fibonacci_sphere, look_at
 
 W, H = 640, 480
 CONFIG = load_config()
-K = views.intrinsics(CONFIG["camera"])
+K = render.intrinsics(CONFIG["camera"])
 NEAR, FAR = 0.01, 10.0
 
 
@@ -89,14 +89,14 @@ def per_view_ms(renderers: dict, poses, repeats):
     alike and their ratios hold."""
     totals = {name: np.full(repeats, 0.0) for name in renderers}
     for k in range(repeats):
-        for name, render in renderers.items():
+        for name, renderer in renderers.items():
             start = time.perf_counter()
-            for _ in render(poses):
+            for _ in renderer(poses):
                 pass
             totals[name][k] = time.perf_counter() - start
     # Copies, untimed: the open3d renderer reuses its images from one view to the next.
-    images = {name: np.array([image.copy() for image in render(poses)])
-              for name, render in renderers.items()}
+    images = {name: np.array([image.copy() for image in renderer(poses)])
+              for name, renderer in renderers.items()}
     return {name: 1000 * t.min() / len(poses) for name, t in totals.items()}, images
 
 
@@ -110,14 +110,14 @@ def main():
     poses = look_at(fibonacci_sphere(args.views, 0.6), np.zeros(3))
     p.connect(p.DIRECT)
     show_in_pybullet(mesh)
-    scene = views.make_scene(mesh)
+    scene = render.make_scene(mesh)
     proj = projection_matrix(K, W, H, NEAR, FAR)
 
-    hull, box = mesh.convex_hull.vertices, views.box_corners(mesh.bounds)
+    hull, box = mesh.convex_hull.vertices, render.box_corners(mesh.bounds)
 
     def cast(points, nthreads=0):
         return lambda poses: (depth for depth, _ in
-                              views.render_depths(scene, poses, K, W, H, points, nthreads))
+                              render.render_depths(scene, poses, K, W, H, points, nthreads))
 
     tiny = "pybullet TinyRenderer (DIRECT)"
     renderers = {
@@ -132,7 +132,7 @@ def main():
     stage_ms = []
     for _ in range(args.repeats):
         start = time.perf_counter()
-        views.render_views(mesh, noise_free, np.random.default_rng(0))
+        render.render_views(mesh, noise_free, np.random.default_rng(0))
         stage_ms.append(1000 * (time.perf_counter() - start) / args.views)
     ms["render_views (hull cast + noise + normals)"] = min(stage_ms)
 
@@ -157,11 +157,11 @@ def main():
     for name in OTHERS:
         other = pybullet_mesh(name)
         show_in_pybullet(other)
-        scene = views.make_scene(other)
+        scene = render.make_scene(other)
         ms, images = per_view_ms({
             tiny: lambda poses: (tiny_depth(pose, proj) for pose in poses),
             "cast": lambda poses, s=scene, h=other.convex_hull.vertices: (
-                depth for depth, _ in views.render_depths(s, poses, K, W, H, h)),
+                depth for depth, _ in render.render_depths(s, poses, K, W, H, h)),
         }, poses, args.repeats)
         hits = np.count_nonzero(images["cast"]) / len(poses)
         agree = np.mean((images[tiny] > 0) == (images["cast"] > 0))

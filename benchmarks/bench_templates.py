@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 import pybullet_data  # noqa: E402
 import trimesh  # noqa: E402
 
-from topgrasp import views  # noqa: E402
+from topgrasp import render  # noqa: E402
 from topgrasp.config import load_config  # noqa: E402
 from topgrasp.grasps import sample_grasps  # noqa: E402
 from topgrasp.templates import object_templates  # noqa: E402
@@ -30,7 +30,7 @@ def main() -> None:
     mesh = trimesh.load(pybullet_data.getDataPath() + "/duck.obj", force="mesh")
     mesh.apply_scale(0.1 / mesh.extents.max())
     mesh.apply_translation(-mesh.centroid)
-    rendered = views.render_views(mesh, config, np.random.default_rng(0))
+    rendered = render.render_views(mesh, config, np.random.default_rng(0))
     grasps = sample_grasps(mesh, config["grasps"], np.random.default_rng(0))
     settings = {**config["templates"], "min_surface_points": 0}  # time every candidate
     best = np.inf

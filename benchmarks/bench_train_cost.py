@@ -123,10 +123,15 @@ def main() -> None:
     results = {}
     for method in args.methods:
         with tempfile.TemporaryDirectory(prefix="bench-train-") as tmp:
-            argv = ["train", "--config", method_config(config, method), "--method", method,
+            argv = ["train", "--config", method_config(config, method), "--rule", "train",
+                    "--method", method,
                     "--group", args.group, "--standoff", "0", "--seed", "0",
-                    "--data", str(args.data.resolve()), "--model", f"{tmp}/model",
-                    "--metrics", f"{tmp}/metrics.json", "--threads", "1"]
+                    *[f"--{split}-{kind}={args.data.resolve() / f'{args.group}_{split}.{ext}'}"
+                      for split in ("train", "test")
+                      for kind, ext in (("templates", "npy"), ("index", "parquet"))],
+                    "--model", f"{tmp}/model", "--metrics", f"{tmp}/metrics.json",
+                    "--history", f"{tmp}/history.npz", "--scores", f"{tmp}/scores.parquet",
+                    "--threads", "1"]
             out = Path(tmp) / "timings.json"
             code = (f"import sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); "
                     f"import bench_train_cost as b; from pathlib import Path; "

@@ -101,7 +101,7 @@ def main() -> None:
             shown = ", ".join(Path(k).name for k in changed[:8]) + (", ..." if changed[8:] else "")
             print(f"  {folder}: {len(changed)} differ ({shown})")
     threshold = config["labels"]["threshold"]
-    changed = [k for k in differ if k.startswith("labels/")]
+    changed = [k for k in differ if k.startswith("robustness/")]
     if changed:
         agree = []
         for key in changed:

@@ -139,6 +139,16 @@ def project(results: Path, measured: dict, target: dict, fixed: dict,
     return table, pd.DataFrame(disk), n_measured, n_target
 
 
+def shown(path) -> str:
+    """`path` as the printout gives it: relative to the project, or (outside it) its last
+    two parts, so that no machine's absolute paths get into docs."""
+    path = Path(path).resolve()
+    try:
+        return str(path.relative_to(ROOT))
+    except ValueError:
+        return str(Path(*path.parts[-2:]))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--results", default=str(ROOT / "results"))
@@ -161,7 +171,8 @@ def main() -> None:
         target = load_config_file(target_path)
         table, disk, n_measured, n_target = project(Path(args.results), measured, target,
                                                     fixed, measured_fixed)
-        print(f"Measured: {Path(args.measured).name} ({n_measured} objects) in {args.results}; "
+        print(f"Measured: {Path(args.measured).name} ({n_measured} objects) in "
+              f"{shown(args.results)}; "
               f"projected: {Path(target_path).name} ({n_target} objects).\n")
         print(table.to_markdown(index=False, floatfmt=".3g"))
         low, high = table["core-h target"].sum(), table["core-h target, upper"].sum()

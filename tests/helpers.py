@@ -11,7 +11,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
-DATA_FILES = ["results/catalog.csv", "results/grasps/*.parquet", "results/labels/*.parquet"]
+DATA_FILES = ["results/catalog.csv", "results/grasps/*.parquet", "results/robustness/*.parquet"]
 
 
 def snakemake(workdir, *args, configfile=ROOT / "config" / "smoke.yaml", check=True):

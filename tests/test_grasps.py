@@ -59,7 +59,8 @@ def test_cli_is_deterministic_and_empty_for_rejected_objects(tmp_path, config):
     main([*args, "--out", str(tmp_path / "b.parquet")])
     assert (tmp_path / "a.parquet").read_bytes() == (tmp_path / "b.parquet").read_bytes()
     (tmp_path / "meta.json").write_text(json.dumps({"status": "rejected", "reason": "flat"}))
-    main([*args, "--out", str(tmp_path / "c.parquet")])
+    main([*args, "--object-meta", str(tmp_path / "meta.json"), "--out",
+          str(tmp_path / "c.parquet")])
     empty = pd.read_parquet(tmp_path / "c.parquet")
     assert len(empty) == 0
     assert list(empty.columns) == list(pd.read_parquet(tmp_path / "a.parquet").columns)

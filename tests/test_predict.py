@@ -43,7 +43,7 @@ def scene(smoke_runs, tmp_path_factory):
 
 @pytest.mark.slow
 def test_the_cloud_projects_back_onto_the_depth_image_it_came_from(scene, config):
-    from topgrasp.views import intrinsics
+    from topgrasp.render import intrinsics
 
     camera = config["camera"]
     points = read_cloud(scene["cloud"])

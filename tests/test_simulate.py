@@ -271,13 +271,14 @@ def test_gripper_settings_must_match_the_urdf():
         GraspSimulator("unused.urdf", cfg(gripper={"finger_length": 0.06}))
 
 
-def test_cli_writes_the_labels_file(box_urdf, tmp_path):
+def test_cli_writes_the_robustness_file(box_urdf, tmp_path):
     grasps = pd.concat([top_face_grasps(0.0), top_face_grasps(np.pi / 2)], ignore_index=True)
     grasps["grasp_id"] = np.arange(4)
     io.write_parquet(tmp_path / "grasps.parquet", grasps)
     config = cfg(simulation={"trials": 2})
-    out = tmp_path / "labels" / "box.parquet"
-    assert cli.main(["simulate", "--config", json.dumps(config), "--urdf", str(box_urdf),
+    out = tmp_path / "robustness" / "box.parquet"
+    assert cli.main(["simulate", "--config", json.dumps(config), "--object", "box",
+                     "--urdf", str(box_urdf),
                      "--grasps", str(tmp_path / "grasps.parquet"), "--out", str(out),
                      "--seed", "1"]) == 0
     expected = simulate_grasps(box_urdf, grasps, config, rng(1), progress=False)

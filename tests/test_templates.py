@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 import trimesh
 
-from topgrasp import views
+from topgrasp import render
 from topgrasp.geometry import look_at
 from topgrasp.grasps import grasp_table
 from topgrasp.templates import extract, object_templates, template_frames
@@ -15,11 +15,11 @@ from topgrasp.templates import extract, object_templates, template_frames
 def view_of(mesh, eye, config):
     """The Views arrays (one view, no noise) of `mesh` seen from `eye` looking at the origin."""
     camera = config["camera"]
-    K = views.intrinsics(camera)
+    K = render.intrinsics(camera)
     pose = look_at(np.asarray([eye], float), np.zeros(3))[0]
-    depth, _ = next(views.render_depths(views.make_scene(mesh), pose[None], K, camera["width"],
+    depth, _ = next(render.render_depths(render.make_scene(mesh), pose[None], K, camera["width"],
                                         camera["height"]))
-    points, pixels = views.back_project(depth, pose, K)
+    points, pixels = render.back_project(depth, pose, K)
     return {"camera_poses": pose[None], "intrinsics": K, "depth": depth[None],
             "points": points, "view_offsets": np.array([0, len(points)]), "pixels": pixels}
 

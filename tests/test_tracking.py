@@ -140,3 +140,52 @@ def test_locked_database_is_retried():
     assert tracking.retry_locked(flaky) == "ok" and len(calls) == 3
     with pytest.raises(RuntimeError, match="other"):
         tracking.retry_locked(lambda: (_ for _ in ()).throw(RuntimeError("other")))
+
+
+def test_the_command_line_logs_what_a_stage_returns(invocation, tmp_path, config):
+    # One usable object and one that preprocessing rejected, through `topgrasp grasps` as
+    # the rule calls it: the stage returns its metrics, cli.py logs them; the rejected one
+    # gets the stage's empty output and its run says so.
+    import json
+
+    import pandas as pd
+    import trimesh
+    from mlflow.tracking import MlflowClient
+
+    from topgrasp import cli
+
+    trimesh.creation.icosphere(subdivisions=2, radius=0.04).export(tmp_path / "mesh.obj")
+    for name, status in (("ball", "ok"), ("sheet", "rejected")):
+        meta = tmp_path / f"{name}.json"
+        meta.write_text(json.dumps({"status": status, "reason": "flat" * (status != "ok")}))
+        assert cli.main(["grasps", "--config", json.dumps(config), "--rule", "grasps",
+                         "--wildcards", json.dumps({"object": name}), "--object-meta",
+                         str(meta), "--seed", "3", "--mesh", str(tmp_path / "mesh.obj"),
+                         "--out", str(tmp_path / f"{name}.parquet")]) == 0
+    tracking.end_invocation("FINISHED")
+
+    client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])
+    runs = {r.info.run_name: r for r in client.search_runs([os.environ["MLFLOW_EXPERIMENT_ID"]])
+            if r.info.run_id != invocation}
+    assert set(runs) == {"grasps/ball", "grasps/sheet"}
+    grasps = pd.read_parquet(tmp_path / "ball.parquet")
+    settings = config["grasps"]
+    assert len(grasps) == settings["contact_points"] * settings["rolls"] * 2
+    assert runs["grasps/ball"].data.metrics == {
+        "grasps": len(grasps), "contact_points": settings["contact_points"]}
+    assert runs["grasps/sheet"].data.metrics == {"grasps": 0, "contact_points": 0}
+    assert len(pd.read_parquet(tmp_path / "sheet.parquet")) == 0
+    assert runs["grasps/ball"].data.tags["wildcards"] == '{"object": "ball"}'
+
+
+def test_training_steps_are_logged_live_inside_a_job_only(invocation):
+    from mlflow.tracking import MlflowClient
+
+    tracking.log_step(0, {"loss": 9.0})  # no job run: nowhere to go, and no error
+    with tracking.job_run("train", {"seed": "0"}) as run:
+        for step in (10, 20):
+            tracking.log_step(step, {"loss": 1.0 / step})
+    tracking.log_step(30, {"loss": 9.0})  # the job's run is closed
+    history = MlflowClient(os.environ["MLFLOW_TRACKING_URI"]).get_metric_history(
+        run.run_id, "loss")
+    assert [(m.step, m.value) for m in history] == [(10, 0.1), (20, 0.05)]

@@ -27,7 +27,7 @@ REPAIRED = {
     "dense.ply": lambda p: trimesh.creation.icosphere(subdivisions=8, radius=0.05).export(p),
     "millimetres.stl": lambda p: trimesh.creation.box(extents=[50.0, 30.0, 40.0]).export(p),
 }
-GOOD_OUTPUTS = ["views/{}.npz", "grasps/{}.parquet", "labels/{}.parquet", "templates/{}.npz",
+GOOD_OUTPUTS = ["views/{}.npz", "grasps/{}.parquet", "robustness/{}.parquet", "templates/{}.npz",
                 "templates/{}.parquet"]
 
 

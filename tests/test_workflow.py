@@ -64,9 +64,9 @@ def test_smoke_run_produces_every_stage_output(smoke_runs):
     catalog = pd.read_csv(workdir / "results" / "catalog.csv")
     assert (catalog["status"] == "ok").all(), catalog[["object", "reason"]]
     for name in catalog["object"]:
-        for path in (f"views/{name}.npz", f"grasps/{name}.parquet", f"labels/{name}.parquet"):
+        for path in (f"views/{name}.npz", f"grasps/{name}.parquet", f"robustness/{name}.parquet"):
             assert (workdir / "results" / path).stat().st_size > 0, path
-        labels = pd.read_parquet(workdir / "results" / f"labels/{name}.parquet")
+        labels = pd.read_parquet(workdir / "results" / f"robustness/{name}.parquet")
         grasps = pd.read_parquet(workdir / "results" / f"grasps/{name}.parquet")
         assert labels["grasp_id"].tolist() == grasps["grasp_id"].tolist()
     for rule in ("preprocess", "render", "simulate", "templates"):

@@ -1,13 +1,14 @@
 """The catalog: every object's meta.json gathered into results/catalog.csv, one row each.
 
-Later stages import rejected_reason from here; pandas is imported only by the catalog job."""
+The command line (cli.py) asks rejected_reason whether a per-object stage should write its
+empty outputs; pandas is imported only by the catalog job."""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import TYPE_CHECKING
 
-from topgrasp import io, tracking
+from topgrasp import io
+from topgrasp.tracking import Logged
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -23,18 +24,15 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", required=True, help="catalog CSV")
 
 
-def run(args) -> None:
-    with tracking.job_run("catalog", deferred=True) as job:
-        table = build_catalog(args.meta)
-        io.write_csv(args.out, table)
-        counts = table.groupby(["group", "status"]).size()
-        if job:
-            job.metrics({f"{group or 'ungrouped'}/{status}": n
-                         for (group, status), n in counts.items()})
-            job.artifact(args.out)
+def run(args) -> Logged:
+    table = build_catalog(args.meta)
+    io.write_csv(args.out, table)
+    counts = table.groupby(["group", "status"]).size()
     print(counts.to_string())
     for row in table[table["status"] == "rejected"].itertuples():
         print(f"rejected {row.object}: {row.reason}")
+    return Logged(metrics={f"{group or 'ungrouped'}/{status}": n
+                           for (group, status), n in counts.items()}, artifacts=[args.out])
 
 
 def build_catalog(meta_paths) -> pd.DataFrame:
@@ -46,13 +44,8 @@ def build_catalog(meta_paths) -> pd.DataFrame:
     return table.sort_values("object", kind="stable").reset_index(drop=True)
 
 
-def rejected_reason(mesh_dir) -> str | None:
-    """Why preprocessing rejected the object in `mesh_dir`, or None when it is usable.
-
-    Later stages call this first and write an empty output for a rejected object. Outside
-    the pipeline (no meta.json beside the mesh) every mesh counts as usable."""
-    path = Path(mesh_dir) / "meta.json"
-    if not path.exists():
-        return None
-    meta = io.read_json(path)
+def rejected_reason(meta_path) -> str | None:
+    """Why preprocessing rejected the object whose meta.json is `meta_path`, or None when the
+    object is usable."""
+    meta = io.read_json(meta_path)
     return meta["reason"] if meta["status"] == "rejected" else None

@@ -11,13 +11,12 @@ Training input: one contiguous float16 array per (group, split), `{group}_{split
 with one memory map, and a Parquet index `{group}_{split}.parquet` whose row k describes
 array row k."""
 
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 
-from topgrasp import io, tracking
+from topgrasp import io
 from topgrasp.sources import GROUPS
+from topgrasp.tracking import Logged
 
 SPLITS = ("train", "test")
 
@@ -87,47 +86,52 @@ def statistics(table: pd.DataFrame, group: str, split: str, objects: int) -> dic
 def add_arguments(parser) -> None:
     sub = parser.add_subparsers(dest="step", required=True)
     b = sub.add_parser("binarize", help="labels with y from p")
-    b.add_argument("--labels", nargs="+", required=True)
+    b.add_argument("--objects", nargs="+", required=True, help="object names")
+    b.add_argument("--robustness", nargs="+", required=True,
+                   help="robustness parquet of each object, in the order of --objects")
     b.add_argument("--out", required=True)
     s = sub.add_parser("split", help="objects to train / test")
     s.add_argument("--catalog", required=True)
     s.add_argument("--labels", required=True, help="binarized labels")
     s.add_argument("--out", required=True)
     d = sub.add_parser("sets", help="hypothesis sets, arrays and statistics")
-    d.add_argument("--index", nargs="+", required=True, help="templates index of each object")
+    d.add_argument("--objects", nargs="+", required=True, help="object names")
+    d.add_argument("--index", nargs="+", required=True,
+                   help="templates index of each object, in the order of --objects")
+    d.add_argument("--templates", nargs="+", required=True,
+                   help="templates npz of each object, in the order of --objects")
     d.add_argument("--labels", required=True)
     d.add_argument("--split", required=True)
-    d.add_argument("--out-dir", required=True)
+    d.add_argument("--arrays", nargs=len(PARTS), required=True,
+                   help=f"template arrays (.npy) to write, one per (group, split) in {PARTS}")
+    d.add_argument("--indexes", nargs=len(PARTS), required=True,
+                   help="their indexes (Parquet), in the same order")
+    d.add_argument("--stats", required=True, help="statistics CSV to write")
 
 
-def run(args) -> None:
-    if args.step == "sets":
-        write_sets(args)
-        return
-    with tracking.job_run(args.step, config=args.config, deferred=True) as job:
-        if args.step == "binarize":
-            metrics = write_labels(args)
-        else:
-            metrics = write_split(args)
-        if job:
-            job.metrics(metrics)
+# The (group, split) parts of the training input, in the order the sets rule names them.
+PARTS = [(group, split) for group in GROUPS for split in SPLITS]
 
 
-def write_labels(args) -> dict:
+def run(args) -> Logged:
+    return {"binarize": write_labels, "split": write_split, "sets": write_sets}[args.step](args)
+
+
+def write_labels(args) -> Logged:
     frames = []
-    for path in args.labels:
+    for name, path in zip(args.objects, args.robustness, strict=True):
         labels = pd.read_parquet(path)
-        labels.insert(0, "object", Path(path).stem)
+        labels.insert(0, "object", name)
         frames.append(labels)
     table = pd.concat(frames, ignore_index=True)
     table["y"] = binarize(table, args.config["labels"]["threshold"])
     io.write_parquet(args.out, table[["object", "grasp_id", "p", "y"]])
-    return {"grasps": len(table), "positives": int((table["y"] > 0).sum())}
+    return Logged(metrics={"grasps": len(table), "positives": int((table["y"] > 0).sum())})
 
 
-def write_split(args) -> dict:
+def write_split(args) -> Logged:
     catalog = io.read_csv(args.catalog)
-    catalog = catalog[catalog["status"] == "ok"]
+    catalog = catalog[catalog["status"] == "ok"]  # rejected objects go to no split
     labels = pd.read_parquet(args.labels)
     positive = labels.groupby("object")["y"].max() > 0
     objects = catalog[["object", "group"]].assign(
@@ -136,46 +140,44 @@ def write_split(args) -> dict:
     table = split_objects(objects, split["test_fraction"], args.config["seed"])
     io.write_csv(args.out, table)
     counts = table.groupby(["group", "split"]).size()
-    return {f"{group}/{name}/objects": n for (group, name), n in counts.items()}
+    return Logged(metrics={f"{group}/{name}/objects": n
+                           for (group, name), n in counts.items()})
 
 
-def write_sets(args) -> None:
+def write_sets(args) -> Logged:
     settings = args.config["sets"]
     labels = pd.read_parquet(args.labels)
     split = io.read_csv(args.split).set_index("object")
-    out = Path(args.out_dir)
+    files = list(zip(args.objects, args.index, args.templates, strict=True))
     rows = []
-    for group in GROUPS:
-        for name in SPLITS:
-            objects = split.index[(split["group"] == group) & (split["split"] == name)]
-            tables, arrays = [], []
-            for path in args.index:
-                obj = Path(path).stem
-                if obj not in objects:
-                    continue
-                table, keep = hypothesis_table(pd.read_parquet(path), labels,
-                                               settings["max_angle_deg"])
-                with np.load(Path(path).with_suffix(".npz")) as data:
-                    arrays.append(data["templates"][keep])
-                tables.append(table)
-            table = pd.concat(tables, ignore_index=True) if tables else None
-            array = np.concatenate(arrays) if arrays else None
-            if table is None:
-                rows.append({"group": group, "split": name, "objects": 0})
-                array = np.zeros((0, 3, 1, 1), np.float16)
-                table = pd.DataFrame(columns=["set", "object", "view", "y0", "y1", "p0", "p1"])
-            else:
-                rows.append(statistics(table, group, name, len(objects)))
-            with io.atomic_path(out / f"{group}_{name}.npy") as tmp:
-                np.save(tmp, np.ascontiguousarray(array, dtype=np.float16))
-            io.write_parquet(out / f"{group}_{name}.parquet", table.reset_index(drop=True))
+    for (group, name), array_path, index_path in zip(PARTS, args.arrays, args.indexes,
+                                                     strict=True):
+        objects = split.index[(split["group"] == group) & (split["split"] == name)]
+        tables, arrays = [], []
+        for obj, index, templates in files:
+            if obj not in objects:
+                continue
+            table, keep = hypothesis_table(pd.read_parquet(index), labels,
+                                           settings["max_angle_deg"])
+            with np.load(templates) as data:
+                arrays.append(data["templates"][keep])
+            tables.append(table)
+        table = pd.concat(tables, ignore_index=True) if tables else None
+        array = np.concatenate(arrays) if arrays else None
+        if table is None:
+            rows.append({"group": group, "split": name, "objects": 0})
+            array = np.zeros((0, 3, 1, 1), np.float16)
+            table = pd.DataFrame(columns=["set", "object", "view", "y0", "y1", "p0", "p1"])
+        else:
+            rows.append(statistics(table, group, name, len(objects)))
+        with io.atomic_path(array_path) as tmp:
+            np.save(tmp, np.ascontiguousarray(array, dtype=np.float16))
+        io.write_parquet(index_path, table.reset_index(drop=True))
     stats = pd.DataFrame(rows)
-    io.write_csv(out / "stats.csv", stats)
+    io.write_csv(args.stats, stats)
     print(stats.to_string(index=False))
-    with tracking.job_run("sets", config=args.config) as run:
-        if run:
-            run.params({"max_angle_deg": settings["max_angle_deg"]})
-            run.metrics({f"{row['group']}/{row['split']}/{key}": value
-                         for row in rows for key, value in row.items()
-                         if key not in ("group", "split") and pd.notna(value)})
-            run.artifact(out / "stats.csv")
+    return Logged(params={"max_angle_deg": settings["max_angle_deg"]},
+                  metrics={f"{row['group']}/{row['split']}/{key}": value
+                           for row in rows for key, value in row.items()
+                           if key not in ("group", "split")},
+                  artifacts=[args.stats])

@@ -195,10 +195,10 @@ def summary_metrics(summary: pd.DataFrame, differences: pd.DataFrame) -> dict:
     for row in differences.itertuples():
         key = f"top1_difference/{row.group}" + ("/standoff1" if row.standoff else "")
         metrics.update({key: row.difference, f"{key}/low": row.low, f"{key}/high": row.high})
-    return tracking.numbers(metrics)
+    return metrics
 
 
-def run(args) -> None:
+def run(args) -> tracking.Logged:
     settings = args.config["evaluation"]
     tables = [score_file_sets(pd.read_parquet(path), settings["precision_at"])
               for path in args.scores]
@@ -209,17 +209,11 @@ def run(args) -> None:
     io.write_parquet(args.sets, sets)
     io.write_csv(args.summary, summary)
     io.write_csv(args.differences, differences)
-    headline = summary_metrics(summary, differences)
-    with tracking.job_run("evaluate", config=args.config) as run:
-        if run:
-            run.params({key: json.dumps(value) for key, value in settings.items()})
-            run.metrics(tracking.numbers(
-                {f"{r.metric}/{r.method}/{r.group}/standoff{r.standoff}{suffix}": value
-                 for r in summary.itertuples()
-                 for suffix, value in (("", r.value), ("/low", r.low), ("/high", r.high))}))
-            for path in (args.summary, args.differences):
-                run.artifact(path)
-    with tracking.invocation_run() as parent:
-        if parent:
-            parent.metrics(headline)
     print(differences.to_string(index=False))
+    return tracking.Logged(
+        params={key: json.dumps(value) for key, value in settings.items()},
+        metrics={f"{r.metric}/{r.method}/{r.group}/standoff{r.standoff}{suffix}": value
+                 for r in summary.itertuples()
+                 for suffix, value in (("", r.value), ("/low", r.low), ("/high", r.high))},
+        artifacts=[args.summary, args.differences],
+        parent_metrics=summary_metrics(summary, differences))

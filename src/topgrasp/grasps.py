@@ -6,15 +6,13 @@ count. At each point the approach is the inward surface normal; R wrist rolls co
 (a parallel jaw is symmetric under a half turn); each (point, roll) gets exactly two grasps,
 stand-off 0 and the configured stand-off, as in the paper's dataset."""
 
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import trimesh
 
-from topgrasp import io, tracking
-from topgrasp.catalog import rejected_reason
+from topgrasp import io
 from topgrasp.geometry import hand_rotation, matrix_to_quaternion
+from topgrasp.tracking import Logged
 
 
 def add_arguments(parser) -> None:
@@ -23,22 +21,21 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", required=True, help="grasps parquet")
 
 
-def run(args) -> None:
-    settings = args.config["grasps"]
-    wildcards = {"object": Path(args.out).stem}
-    with tracking.job_run("grasps", wildcards, args.config, deferred=True) as job:
-        reason = rejected_reason(Path(args.mesh).parent)
-        if reason:
-            print(f"object rejected in preprocessing ({reason}): writing no grasps")
-            grasps = grasp_table(np.zeros((0, 3)), np.zeros((0, 3)), settings)
-        else:
-            mesh = trimesh.load(args.mesh, force="mesh")
-            grasps = sample_grasps(mesh, settings, np.random.default_rng(args.seed))
-        io.write_parquet(args.out, grasps)
-        points = grasps["point_id"].nunique()
-        if job:
-            job.metrics({"grasps": len(grasps), "contact_points": points})
+def run(args) -> Logged:
+    mesh = trimesh.load(args.mesh, force="mesh")
+    return _write(args, sample_grasps(mesh, args.config["grasps"],
+                                      np.random.default_rng(args.seed)))
+
+
+def write_empty(args) -> Logged:
+    return _write(args, grasp_table(np.zeros((0, 3)), np.zeros((0, 3)), args.config["grasps"]))
+
+
+def _write(args, grasps: pd.DataFrame) -> Logged:
+    io.write_parquet(args.out, grasps)
+    points = grasps["point_id"].nunique()
     print(f"{len(grasps)} grasps from {points} contact points")
+    return Logged(metrics={"grasps": len(grasps), "contact_points": points})
 
 
 def farthest_points(points: np.ndarray, count: int) -> np.ndarray:

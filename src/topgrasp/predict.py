@@ -62,7 +62,7 @@ def depth_image(points, pose, intrinsics, height: int, width: int) -> np.ndarray
 
 def hypotheses(points, pose, settings: dict, contact_points: int | None = None):
     """(grasps table, views dict) for the cloud seen from `pose`, as the pipeline makes them."""
-    from topgrasp.views import estimate_normals, intrinsics
+    from topgrasp.render import estimate_normals, intrinsics
 
     camera, views, grasps = settings["camera"], settings["views"], settings["grasps"]
     normals = estimate_normals(points, pose[:3, 3], views["normal_radius"],

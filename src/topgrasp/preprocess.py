@@ -14,9 +14,10 @@ import numpy as np
 import pybullet_data
 import trimesh
 
-from topgrasp import io, tracking
+from topgrasp import io
 from topgrasp.bottles import bottle_mesh
 from topgrasp.sources import SIZE_GROUPS
+from topgrasp.tracking import Logged
 
 # A mesh where fewer than this share of triangles share an edge with another is a soup.
 SOUP_SHARE = 0.5
@@ -36,18 +37,14 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", required=True, help="output folder results/meshes/{object}")
 
 
-def run(args) -> None:
-    with tracking.job_run("preprocess", {"object": args.object}, args.config,
-                          deferred=True) as job:
-        meta = preprocess(
-            args.object, args.source, args.path, args.group or None, args.target_extent,
-            args.seed, Path(args.out), args.config,
-        )
-        if job:
-            job.params({key: meta[key] for key in ("source", "group", "status", "reason",
-                                                   "repairs")})
-            job.metrics(tracking.numbers(meta))
+def run(args) -> Logged:
+    meta = preprocess(
+        args.object, args.source, args.path, args.group or None, args.target_extent,
+        args.seed, Path(args.out), args.config,
+    )
     print(json.dumps(meta, indent=2))
+    return Logged(params={key: meta[key] for key in ("source", "group", "status", "reason",
+                                                     "repairs")}, metrics=meta)
 
 
 def load_mesh(source: str, path: str, seed: int) -> trimesh.Trimesh:

@@ -19,14 +19,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from topgrasp import io, tracking  # noqa: E402
+from topgrasp import io  # noqa: E402
 from topgrasp.evaluate import OURS  # noqa: E402
 from topgrasp.sources import GROUPS  # noqa: E402
+from topgrasp.tracking import Logged  # noqa: E402
 
 ROWS = {"forest": "Forest", "cnn": "CNN", "ranking": "OURS"}
 METRIC_COLUMNS = {"top1": "top-1", "top1_with_positive": "top-1, sets with a positive",
                   "top_p": "mean p of the pick"}
-SUFFIX = {0: "", 1: "_standoff1"}
 
 
 def number(value: float, low: float = np.nan, high: float = np.nan, sign: str = "") -> str:
@@ -195,40 +195,40 @@ def add_arguments(parser) -> None:
     parser.add_argument("--stats", required=True, help="results/dataset/stats.csv")
     parser.add_argument("--fig6-histories", nargs=len(GROUPS), required=True,
                         help=f"ranking training history of each group, in the order {GROUPS}")
-    parser.add_argument("--standoffs", type=int, nargs="+",
-                        help="the trained stand-offs, one Table 5 each (default: those in the "
-                             "summary)")
-    parser.add_argument("--out-dir", required=True, help="results/")
+    parser.add_argument("--standoffs", type=int, nargs="+", required=True,
+                        help="the trained stand-offs, one Table 5 each")
+    for ext in ("csv", "md", "png"):
+        parser.add_argument(f"--table5-{ext}", nargs="+", required=True,
+                            help=f"Table 5 as {ext} to write, in the order of --standoffs")
+    parser.add_argument("--intervals", required=True, help="interval figure to write (PNG)")
+    parser.add_argument("--metrics-csv", required=True, help="metrics table to write (CSV)")
+    parser.add_argument("--metrics-md", required=True, help="metrics table to write (Markdown)")
+    parser.add_argument("--fig6", required=True, help="Fig. 6 to write (PNG)")
 
 
-def run(args) -> None:
+def run(args) -> Logged:
     summary, differences = io.read_csv(args.summary), io.read_csv(args.differences)
-    stats, out = pd.read_csv(args.stats), Path(args.out_dir)
-    standoffs = args.standoffs or sorted(set(summary["standoff"])) or [0]
-    written = []
-    for standoff in standoffs:
+    stats = pd.read_csv(args.stats)
+    tables = list(zip(args.standoffs, args.table5_csv, args.table5_md, args.table5_png,
+                      strict=True))
+    for standoff, csv, md, png in tables:
         title = f"Table 5: top-1 accuracy on test objects [95% interval], stand-off {standoff}"
         frame = table5(summary, differences, stats, standoff)
-        name = f"table5{SUFFIX[standoff]}"
-        io.write_csv(out / f"{name}.csv", frame.reset_index(names=""))
-        io.write_text(out / f"{name}.md", markdown(frame, title))
-        draw_table(frame, title, out / f"{name}.png")
-        written += [out / f"{name}.{ext}" for ext in ("csv", "md", "png")]
+        io.write_csv(csv, frame.reset_index(names=""))
+        io.write_text(md, markdown(frame, title))
+        draw_table(frame, title, Path(png))
         print(markdown(frame, title))
-    draw_intervals(summary, standoffs[0], out / "table5_intervals.png")
+    draw_intervals(summary, args.standoffs[0], Path(args.intervals))
     max_k = args.config["evaluation"]["precision_at"]
     metrics = metrics_table(summary, max_k)
-    io.write_csv(out / "metrics_table.csv", metrics)
-    io.write_text(out / "metrics_table.md", markdown(
+    io.write_csv(args.metrics_csv, metrics)
+    io.write_text(args.metrics_md, markdown(
         metrics, "Metrics on test objects [95% interval over objects]", index=False))
     histories = {}
     for group, path in zip(GROUPS, args.fig6_histories, strict=True):
         with np.load(path) as data:
             histories[group] = {k: data[k] for k in data.files}
-    draw_fig6(histories, out / "fig6.png")
-    written += [out / name for name in ("table5_intervals.png", "metrics_table.csv",
-                                        "metrics_table.md", "fig6.png")]
-    with tracking.job_run("report", config=args.config) as run:
-        if run:
-            for path in written:
-                run.artifact(path)
+    draw_fig6(histories, Path(args.fig6))
+    written = [path for table in tables for path in table[1:]]
+    return Logged(artifacts=[*written, args.intervals, args.metrics_csv, args.metrics_md,
+                             args.fig6])

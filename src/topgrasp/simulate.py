@@ -31,7 +31,8 @@ import pandas as pd
 import pybullet as p
 from tqdm import tqdm
 
-from topgrasp import io, tracking
+from topgrasp import io
+from topgrasp.tracking import Logged
 
 OUTCOMES = ("collision", "no_contact", "slipped", "success", "invalid")
 LABEL_COLUMNS = ("grasp_id", "trials", "valid", *OUTCOMES, "p")
@@ -42,24 +43,28 @@ MAX_SWEEPS = 50  # getClosestPoints queries per approach sweep
 
 
 def add_arguments(parser) -> None:
+    parser.add_argument("--object", required=True, help="object name (for the log)")
     parser.add_argument("--urdf", required=True, help="the object's URDF (object frame)")
     parser.add_argument("--grasps", required=True, help="grasps parquet")
     parser.add_argument("--seed", type=int, required=True, help="the object's own seed")
-    parser.add_argument("--out", required=True, help="labels parquet")
+    parser.add_argument("--out", required=True, help="robustness parquet")
 
 
-def run(args) -> None:
-    grasps = pd.read_parquet(args.grasps)  # empty for an object rejected in preprocessing
-    name = Path(args.urdf).resolve().parent.name
-    with tracking.job_run("simulate", {"object": name}, args.config, deferred=True) as job:
-        labels = simulate_grasps(args.urdf, grasps, args.config,
-                                 np.random.default_rng(args.seed), name)
-        io.write_parquet(args.out, labels)
-        if job:
-            job.metrics({"grasps": len(labels), "mean_p": labels["p"].mean(),
-                         **{key: labels[key].sum() for key in ("trials", *OUTCOMES)}})
-    print(f"{name}: {len(labels)} grasps, {int(labels['success'].sum())} successful trials of "
-          f"{int(labels['trials'].sum())}, mean p {labels['p'].mean():.3f}")
+def run(args, grasps: pd.DataFrame | None = None) -> Logged:
+    grasps = pd.read_parquet(args.grasps) if grasps is None else grasps
+    labels = simulate_grasps(args.urdf, grasps, args.config,
+                             np.random.default_rng(args.seed), args.object)
+    io.write_parquet(args.out, labels)
+    print(f"{args.object}: {len(labels)} grasps, {int(labels['success'].sum())} successful "
+          f"trials of {int(labels['trials'].sum())}, mean p {labels['p'].mean():.3f}")
+    return Logged(metrics={"grasps": len(labels), "mean_p": labels["p"].mean(),
+                           **{key: labels[key].sum() for key in ("trials", *OUTCOMES)}})
+
+
+def write_empty(args) -> Logged:
+    """No grasp, so no trial: the simulator (and the URDF a rejected object lacks) is never
+    touched."""
+    return run(args, pd.read_parquet(args.grasps).iloc[:0])
 
 
 def perturbations(n_grasps: int, config: dict, rng: np.random.Generator):

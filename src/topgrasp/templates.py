@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from topgrasp import io, tracking
-from topgrasp.catalog import rejected_reason
+from topgrasp import io
 from topgrasp.geometry import hand_rotation
+from topgrasp.tracking import Logged
 
 INDEX_COLUMNS = ["object", "view", "point_id", "roll_id", "grasp_id_0", "grasp_id_1", "angle",
                  "surface_points", "row", "col"]
@@ -29,7 +29,6 @@ def add_arguments(parser) -> None:
     parser.add_argument("--object", required=True)
     parser.add_argument("--views", required=True, help="views npz")
     parser.add_argument("--grasps", required=True, help="grasps parquet")
-    parser.add_argument("--mesh", required=True, help="mesh folder (to skip rejected objects)")
     parser.add_argument("--out", required=True, help="templates npz")
     parser.add_argument("--index", required=True, help="templates index parquet")
     parser.add_argument("--figure", required=True, help="picture of a few templates (PNG)")
@@ -172,23 +171,20 @@ def object_templates(name, views, grasps: pd.DataFrame, settings):
     return np.concatenate(arrays), index[INDEX_COLUMNS]
 
 
-def run(args) -> None:
-    settings = args.config["templates"]
-    with tracking.job_run("templates", {"object": args.object}, args.config,
-                          deferred=True) as job:
-        reason = rejected_reason(args.mesh)
-        grasps = pd.read_parquet(args.grasps)
-        if reason:
-            grasps = grasps.iloc[:0]
-        with np.load(args.views) as data:
-            views = {key: data[key] for key in data.files}
-        templates, index = object_templates(args.object, views, grasps, settings)
-        io.write_npz(args.out, templates=templates)
-        io.write_parquet(args.index, index)
-        from topgrasp.figures import plot_templates
+def run(args, grasps: pd.DataFrame | None = None) -> Logged:
+    grasps = pd.read_parquet(args.grasps) if grasps is None else grasps
+    with np.load(args.views) as data:
+        views = {key: data[key] for key in data.files}
+    templates, index = object_templates(args.object, views, grasps, args.config["templates"])
+    io.write_npz(args.out, templates=templates)
+    io.write_parquet(args.index, index)
+    from topgrasp.figures import plot_templates
 
-        plot_templates(Path(args.figure), args.object, views, templates, index)
-        if job:
-            job.metrics({"templates": len(templates), "views": index["view"].nunique()})
-            job.artifact(args.figure)
+    plot_templates(Path(args.figure), args.object, views, templates, index)
     print(f"{len(templates)} templates from {index['view'].nunique()} views")
+    return Logged(metrics={"templates": len(templates), "views": index["view"].nunique()},
+                  artifacts=[args.figure])
+
+
+def write_empty(args) -> Logged:
+    return run(args, pd.read_parquet(args.grasps).iloc[:0])

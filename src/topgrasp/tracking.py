@@ -21,10 +21,48 @@ import subprocess
 import sys
 import time
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
 
 PARENT_ENV = "TOPGRASP_PARENT_RUN"
 SPOOL_ENV = "TOPGRASP_RUN_SPOOL"
+
+
+@dataclass
+class Logged:
+    """What a stage's `run()` gives its job's MLflow run: params, metrics, artifact paths, a
+    trained model with one example input, and metrics for the invocation's parent run."""
+
+    params: dict = field(default_factory=dict)
+    metrics: dict = field(default_factory=dict)
+    artifacts: list = field(default_factory=list)
+    model: tuple | None = None  # (model, example input), see log_model
+    parent_metrics: dict = field(default_factory=dict)
+
+
+# The live (not deferred) job run of this process, for log_step; set by job_run.
+_live_run = None
+
+
+def log_step(step: int, metrics: dict) -> None:
+    """One step of a training curve, logged while the job runs (nothing outside a run)."""
+    if _live_run is not None:
+        _live_run.metrics(metrics, step=step)
+
+
+def log(run, logged: Logged) -> None:
+    """Everything `logged` holds, into the job's run `run` (a JobRun or a DeferredRun)."""
+    if logged.params:
+        run.params(logged.params)
+    if logged.metrics:
+        run.metrics(numbers(logged.metrics))
+    for path in logged.artifacts:
+        run.artifact(path)
+    if logged.model is not None:
+        log_model(run, *logged.model)
+    if logged.parent_metrics:
+        with invocation_run() as parent:
+            parent.metrics(numbers(logged.parent_metrics))
 
 
 def retry_locked(call, *args, attempts: int = 60, **kwargs):
@@ -44,11 +82,11 @@ def _milliseconds() -> int:
 
 
 def numbers(values: dict) -> dict:
-    """The finite numeric entries of `values` (booleans as 0/1), as metrics."""
+    """The finite numeric entries of `values` (numpy's too; booleans as 0/1), as metrics."""
     import math
+    from numbers import Real
 
-    return {k: float(v) for k, v in values.items()
-            if isinstance(v, int | float) and math.isfinite(v)}
+    return {k: float(v) for k, v in values.items() if isinstance(v, Real) and math.isfinite(v)}
 
 
 def default_uri(results_dir: str = "results") -> str:
@@ -206,21 +244,25 @@ def job_run(rule: str, wildcards: dict | None = None, config: dict | None = None
         return
     from mlflow.tracking import MlflowClient
 
+    global _live_run
     client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])
     run = retry_locked(client.create_run, os.environ["MLFLOW_EXPERIMENT_ID"], run_name=name,
                        tags=tags)
+    _live_run = JobRun(client, run.info.run_id)
     try:
-        yield JobRun(client, run.info.run_id)
+        yield _live_run
     except BaseException:
         retry_locked(client.set_terminated, run.info.run_id, "FAILED")
         raise
+    finally:
+        _live_run = None
     retry_locked(client.set_terminated, run.info.run_id, "FINISHED")
 
 
 @contextmanager
 def invocation_run():
     """This invocation's parent run, for the summary metrics that compare invocations in the
-    UI's run table (logged by the evaluate job); None outside a tracked run."""
+    UI's run table (the evaluate job's `parent_metrics`); None outside a tracked run."""
     if PARENT_ENV not in os.environ:
         yield None
         return

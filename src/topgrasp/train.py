@@ -12,7 +12,6 @@ stage turns into every metric (topgrasp.evaluate)."""
 
 import json
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -24,13 +23,14 @@ METHODS = ("forest", "cnn", "ranking")
 
 
 class Split:
-    """One (group, split) of the training input for one stand-off: templates (memory-mapped
-    float16), set ids 0..S-1, labels ±1 and `rows` (object, set, grasp_id, y, p: what the
-    kept scores carry), row for row."""
+    """One (group, split) of the training input for one stand-off, from its templates array
+    and index (the sets stage's files): templates (memory-mapped float16), set ids 0..S-1,
+    labels ±1 and `rows` (object, set, grasp_id, y, p: what the kept scores carry), row for
+    row."""
 
-    def __init__(self, data_dir: Path, group: str, split: str, standoff: int):
-        self.x = np.load(data_dir / f"{group}_{split}.npy", mmap_mode="r")
-        index = pd.read_parquet(data_dir / f"{group}_{split}.parquet")
+    def __init__(self, templates_path, index_path, standoff: int):
+        self.x = np.load(templates_path, mmap_mode="r")
+        index = pd.read_parquet(index_path)
         columns = {"object": "object", "set": "set", f"grasp_id_{standoff}": "grasp_id",
                    f"y{standoff}": "y", f"p{standoff}": "p"}
         self.rows = index.reindex(columns=list(columns)).rename(columns=columns)
@@ -111,10 +111,9 @@ SCORE_COLUMNS = ["method", "group", "standoff", "seed", "split", "set", "object"
                  "y", "p", "score", "fold"]
 
 
-def train_and_score(method, group, standoff, seed, data_dir: Path, config, device, run=None):
+def train_and_score(method, group, standoff, seed, train: Split, test: Split, config, device):
     """Everything one training job gives: the model, τ, sizes, timings, and the kept scores
     (out-of-fold scores of the training hypotheses, the final model's of the test ones)."""
-    train, test = (Split(data_dir, group, s, standoff) for s in ("train", "test"))
     keys = {"method": method, "group": group, "standoff": standoff, "seed": seed}
     result = {**keys, "train_hypotheses": len(train), "test_hypotheses": len(test),
               "train_sets": int(len(np.unique(train.set_id))),
@@ -127,12 +126,7 @@ def train_and_score(method, group, standoff, seed, data_dir: Path, config, devic
     start = time.perf_counter()
     train_scores, fold = out_of_fold_scores(method, train, config, seed, device)
     tau = choose_threshold(train_scores, train.set_id, train.y)
-
-    def log(step, metrics):
-        if run:
-            run.metrics(metrics, step=step)
-
-    model, score, history = fit(method, train, config, seed, device, log=log)
+    model, score, history = fit(method, train, config, seed, device, log=tracking.log_step)
     scores = pd.concat([kept_scores(train, "train", train_scores, fold),
                         kept_scores(test, "test", score(np.asarray(test.x)), -1)],
                        ignore_index=True).assign(**keys)[SCORE_COLUMNS]
@@ -147,9 +141,14 @@ def add_arguments(parser) -> None:
     parser.add_argument("--group", required=True)
     parser.add_argument("--standoff", type=int, choices=(0, 1), required=True)
     parser.add_argument("--seed", type=int, required=True)
-    parser.add_argument("--data", required=True, help="results/dataset")
+    for split in ("train", "test"):
+        parser.add_argument(f"--{split}-templates", required=True,
+                            help=f"the group's {split} templates array (.npy)")
+        parser.add_argument(f"--{split}-index", required=True,
+                            help=f"the group's {split} index (Parquet)")
     parser.add_argument("--model", required=True, help="model file to write")
     parser.add_argument("--metrics", required=True, help="metrics JSON to write")
+    parser.add_argument("--history", required=True, help="training history (.npz) to write")
     parser.add_argument("--scores", required=True, help="kept scores to write (Parquet)")
     parser.add_argument("--threads", type=int, default=1)
 
@@ -166,7 +165,7 @@ def model_info(result: dict, config: dict) -> dict:
                          "cnn": config["training"].get("cnn")}}  # None for the forest
 
 
-def run(args) -> None:
+def run(args) -> tracking.Logged:
     device = None
     if args.method != "forest":
         import torch
@@ -175,25 +174,22 @@ def run(args) -> None:
 
         torch.set_num_threads(args.threads)  # the rule's `threads`: jobs share the machine
         device = models.pick_device(args.config["training"]["device"])
-    wildcards = {"method": args.method, "group": args.group, "standoff": args.standoff,
-                 "seed": args.seed}
-    with tracking.job_run("train", wildcards, args.config) as run:
-        if run:
-            run.params({**wildcards, "device": str(device),
-                        "settings": json.dumps(args.config["training"], sort_keys=True)})
-        result = train_and_score(args.method, args.group, args.standoff, args.seed,
-                                 Path(args.data), args.config, device, run)
-        model, history = result.pop("model"), result.pop("history")
-        io.write_parquet(args.scores, result.pop("scores"))
-        model_file.save(model, args.model, model_info(result, args.config))
-        io.write_npz(Path(args.metrics).with_suffix(".npz"),
-                     **{k: np.asarray(v) for k, v in history.items()})
-        io.write_json(args.metrics, result)
-        if run:
-            run.metrics(tracking.numbers({k: v for k, v in result.items()
-                                          if k not in wildcards}))  # wildcards: params
-            run.artifact(args.metrics)
-            if model is not None:
-                example = np.zeros((1, 3, *result["template_shape"]), np.float32)
-                tracking.log_model(run, model, example)
+    train, test = (Split(templates, index, args.standoff) for templates, index in
+                   ((args.train_templates, args.train_index),
+                    (args.test_templates, args.test_index)))
+    result = train_and_score(args.method, args.group, args.standoff, args.seed, train, test,
+                             args.config, device)
+    model, history = result.pop("model"), result.pop("history")
+    io.write_parquet(args.scores, result.pop("scores"))
+    model_file.save(model, args.model, model_info(result, args.config))
+    io.write_npz(args.history, **{k: np.asarray(v) for k, v in history.items()})
+    io.write_json(args.metrics, result)
     print(json.dumps(result, indent=2))
+    keys = {"method": args.method, "group": args.group, "standoff": args.standoff,
+            "seed": args.seed}
+    example = np.zeros((1, 3, *result["template_shape"]), np.float32)
+    return tracking.Logged(
+        params={**keys, "device": str(device),
+                "settings": json.dumps(args.config["training"], sort_keys=True)},
+        metrics={k: v for k, v in result.items() if k not in keys},  # those are params
+        artifacts=[args.metrics], model=None if model is None else (model, example))

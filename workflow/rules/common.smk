@@ -26,6 +26,11 @@ def stage_config(*keys):
     return json.dumps({"seed": config["seed"], **{k: config[k] for k in keys}}, sort_keys=True)
 
 
+def job_wildcards(wildcards):
+    """The job's wildcards as JSON, for its MLflow run (`topgrasp ... --wildcards`)."""
+    return json.dumps(dict(wildcards.items()))
+
+
 def object_field(field):
     return lambda wildcards: OBJECTS.loc[wildcards.object, field]
 
@@ -38,7 +43,7 @@ def source_mesh(wildcards):
 # Rejected objects go through every stage too, as empty outputs: the DAG is known before any
 # job runs (`snakemake -n` shows it whole) and one bad mesh never blocks the others.
 DATA_OUTPUTS = expand(
-    ["results/views/{object}.npz", "results/labels/{object}.parquet"], object=OBJECTS.index
+    ["results/views/{object}.npz", "results/robustness/{object}.parquet"], object=OBJECTS.index
 )
 DATASET_ARRAYS = expand("results/dataset/{group}_{split}.npy", group=GROUPS, split=SPLITS)
 DATASET_INDEXES = expand("results/dataset/{group}_{split}.parquet", group=GROUPS, split=SPLITS)

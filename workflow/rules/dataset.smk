@@ -1,6 +1,6 @@
 rule binarize:
     input:
-        expand("results/labels/{object}.parquet", object=OBJECTS.index),
+        expand("results/robustness/{object}.parquet", object=OBJECTS.index),
     output:
         "results/dataset/labels.parquet",
     log:
@@ -9,9 +9,10 @@ rule binarize:
         "../envs/topgrasp.yaml"
     params:
         config=stage_config("labels"),
+        objects=list(OBJECTS.index),
     shell:
-        "topgrasp dataset --config {params.config:q} binarize --labels {input:q}"
-        " --out {output:q} > {log:q} 2>&1"
+        "topgrasp dataset --config {params.config:q} --rule binarize binarize"
+        " --objects {params.objects:q} --robustness {input:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule split:
@@ -27,7 +28,8 @@ rule split:
     params:
         config=stage_config("split"),
     shell:
-        "topgrasp dataset --config {params.config:q} split --catalog {input.catalog:q}"
+        "topgrasp dataset --config {params.config:q} --rule split split"
+        " --catalog {input.catalog:q}"
         " --labels {input.labels:q} --out {output:q} > {log:q} 2>&1"
 
 
@@ -49,8 +51,9 @@ rule sets:
         "../envs/topgrasp.yaml"
     params:
         config=stage_config("sets"),
-        out_dir=lambda w, output: os.path.dirname(output.stats),
+        objects=list(OBJECTS.index),
     shell:
-        "topgrasp dataset --config {params.config:q} sets --index {input.index:q}"
-        " --labels {input.labels:q} --split {input.split:q} --out-dir {params.out_dir:q}"
-        " > {log:q} 2>&1"
+        "topgrasp dataset --config {params.config:q} --rule sets sets"
+        " --objects {params.objects:q} --index {input.index:q} --templates {input.templates:q}"
+        " --labels {input.labels:q} --split {input.split:q} --arrays {output.arrays:q}"
+        " --indexes {output.index:q} --stats {output.stats:q} > {log:q} 2>&1"

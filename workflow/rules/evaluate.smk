@@ -14,5 +14,6 @@ rule evaluate:
     params:
         config=stage_config("evaluation"),
     shell:
-        "topgrasp evaluate --config {params.config:q} --scores {input:q} --sets {output.sets:q}"
+        "topgrasp evaluate --config {params.config:q} --rule evaluate --scores {input:q}"
+        " --sets {output.sets:q}"
         " --summary {output.summary:q} --differences {output.differences:q} > {log:q} 2>&1"

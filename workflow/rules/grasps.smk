@@ -12,6 +12,8 @@ rule grasps:
     params:
         config=stage_config("grasps"),
         seed=object_field("seed"),
+        wildcards=job_wildcards,
     shell:
-        "topgrasp grasps --config {params.config:q} --seed {params.seed}"
-        " --mesh {input:q}/mesh.obj --out {output:q} > {log:q} 2>&1"
+        "topgrasp grasps --config {params.config:q} --rule grasps"
+        " --wildcards {params.wildcards:q} --object-meta {input:q}/meta.json"
+        " --seed {params.seed} --mesh {input:q}/mesh.obj --out {output:q} > {log:q} 2>&1"

@@ -16,8 +16,10 @@ rule preprocess:
         group=object_field("group"),
         target_extent=object_field("target_extent"),
         seed=object_field("seed"),
+        wildcards=job_wildcards,
     shell:
-        "topgrasp preprocess --config {params.config:q} --object {wildcards.object:q}"
+        "topgrasp preprocess --config {params.config:q} --rule preprocess"
+        " --wildcards {params.wildcards:q} --object {wildcards.object:q}"
         " --source {params.source:q} --path={params.path:q} --group={params.group:q}"
         " --target-extent {params.target_extent} --seed {params.seed} --out {output:q}"
         " > {log:q} 2>&1"
@@ -35,4 +37,4 @@ rule catalog:
     params:
         meta=expand("results/meshes/{object}/meta.json", object=OBJECTS.index),
     shell:
-        "topgrasp catalog --meta {params.meta:q} --out {output:q} > {log:q} 2>&1"
+        "topgrasp catalog --rule catalog --meta {params.meta:q} --out {output:q} > {log:q} 2>&1"

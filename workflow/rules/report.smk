@@ -5,8 +5,9 @@ rule report:
         stats="results/dataset/stats.csv",
         histories=FIG6_HISTORIES,
     output:
-        expand("{table}.{ext}", table=TABLE5, ext=["csv", "md"]),
-        tables=[
+        tables_csv=[f"{table}.csv" for table in TABLE5],
+        tables_md=[f"{table}.md" for table in TABLE5],
+        tables_png=[
             report(
                 f"{table}.png",
                 caption=f"../report/{os.path.basename(table)}.rst",
@@ -30,10 +31,12 @@ rule report:
         "../envs/topgrasp.yaml"
     params:
         config=stage_config("evaluation"),
-        out_dir=lambda w, output: os.path.dirname(output.fig6),
         standoffs=config["training"]["standoffs"],
     shell:
-        "topgrasp report --config {params.config:q} --summary {input.summary:q}"
+        "topgrasp report --config {params.config:q} --rule report --summary {input.summary:q}"
         " --differences {input.differences:q} --stats {input.stats:q}"
         " --fig6-histories {input.histories:q} --standoffs {params.standoffs}"
-        " --out-dir {params.out_dir:q} > {log:q} 2>&1"
+        " --table5-csv {output.tables_csv:q} --table5-md {output.tables_md:q}"
+        " --table5-png {output.tables_png:q} --intervals {output.intervals:q}"
+        " --metrics-csv {output.metrics:q} --metrics-md {output.metrics_md:q}"
+        " --fig6 {output.fig6:q} > {log:q} 2>&1"

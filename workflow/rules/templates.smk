@@ -20,8 +20,10 @@ rule templates:
         "../envs/topgrasp.yaml"
     params:
         config=stage_config("templates"),
+        wildcards=job_wildcards,
     shell:
-        "topgrasp templates --config {params.config:q} --object {wildcards.object:q}"
-        " --mesh {input.mesh:q} --views {input.views:q} --grasps {input.grasps:q}"
+        "topgrasp templates --config {params.config:q} --rule templates"
+        " --wildcards {params.wildcards:q} --object-meta {input.mesh:q}/meta.json"
+        " --object {wildcards.object:q} --views {input.views:q} --grasps {input.grasps:q}"
         " --out {output.templates:q} --index {output.index:q} --figure {output.figure:q}"
         " > {log:q} 2>&1"

@@ -1,10 +1,9 @@
 rule train:
     input:
-        expand(
-            "results/dataset/{{group}}_{split}.{ext}",
-            split=["train", "test"],
-            ext=["npy", "parquet"],
-        ),
+        train_templates="results/dataset/{group}_train.npy",
+        train_index="results/dataset/{group}_train.parquet",
+        test_templates="results/dataset/{group}_test.npy",
+        test_index="results/dataset/{group}_test.parquet",
     output:
         model="results/models/{method}/{group}_standoff{standoff}_seed{seed}.model",
         metrics="results/metrics/{method}/{group}_standoff{standoff}_seed{seed}.json",
@@ -22,10 +21,12 @@ rule train:
         runtime=60,
     params:
         config=lambda w: method_config(w.method),
-        data=lambda w, input: os.path.dirname(input[0]),
+        wildcards=job_wildcards,
     shell:
-        "topgrasp train --config {params.config:q} --method {wildcards.method}"
+        "topgrasp train --config {params.config:q} --rule train"
+        " --wildcards {params.wildcards:q} --method {wildcards.method}"
         " --group {wildcards.group} --standoff {wildcards.standoff} --seed {wildcards.seed}"
-        " --data {params.data:q} --model {output.model:q} --metrics {output.metrics:q}"
-        " --scores {output.scores:q}"
-        " --threads {threads} > {log:q} 2>&1"
+        " --train-templates {input.train_templates:q} --train-index {input.train_index:q}"
+        " --test-templates {input.test_templates:q} --test-index {input.test_index:q}"
+        " --model {output.model:q} --metrics {output.metrics:q} --history {output.history:q}"
+        " --scores {output.scores:q} --threads {threads} > {log:q} 2>&1"

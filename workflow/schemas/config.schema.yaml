@@ -94,7 +94,7 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: Structured-light sensor noise, applied in this order (docs/views.md).
+    description: Structured-light sensor noise, applied in this order (docs/render.md).
     properties:
       enabled: {type: boolean, default: true, description: false renders noise-free depth.}
       sigma_base: {type: number, minimum: 0, default: 0.0012,

@@ -1,23 +1,22 @@
-"""Render stage: noisy depth images of a mesh from viewpoints spread on a sphere, their
-back-projected point clouds and per-view estimated normals (docs/data.md, Views).
+"""Render stage (`topgrasp render`, writes results/views/): noisy depth images of a mesh from
+viewpoints spread on a sphere, their back-projected point clouds and per-view estimated
+normals (docs/data.md, Views).
 
 Depth comes from open3d ray casting with a pinhole camera, then passes through a structured-light
-sensor model (docs/views.md): axial Gaussian noise, disparity quantization, and dropout at
+sensor model (docs/render.md): axial Gaussian noise, disparity quantization, and dropout at
 grazing angles and depth edges, in that order.
 
 Imports are kept to what a render job uses (docs/benchmarks.md, Start-up): open3d's compute
 core (topgrasp.open3d_core), the mesh read as OBJ text, no trimesh, scipy or pandas."""
 
-from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
-from topgrasp import tracking
-from topgrasp.catalog import rejected_reason
 from topgrasp.geometry import fibonacci_sphere, look_at
 from topgrasp.io import read_obj, write_npz
 from topgrasp.open3d_core import open3d_core
+from topgrasp.tracking import Logged
 
 o3d = open3d_core()
 
@@ -307,17 +306,16 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", required=True, help="output .npz (results/views/{object}.npz)")
 
 
-def run(args) -> None:
-    wildcards = {"object": Path(args.out).stem}
-    with tracking.job_run("render", wildcards, args.config, deferred=True) as job:
-        reason = rejected_reason(Path(args.mesh).parent)
-        if reason:
-            print(f"object rejected in preprocessing ({reason}): writing no views")
-            arrays = empty_views(args.config["camera"])
-        else:
-            arrays = render_views(args.mesh, args.config, np.random.default_rng(args.seed))
-        write_npz(args.out, **arrays)
-        views, points = len(arrays["camera_poses"]), len(arrays["points"])
-        if job:
-            job.metrics({"views": views, "points": points})
+def run(args) -> Logged:
+    return _write(args, render_views(args.mesh, args.config, np.random.default_rng(args.seed)))
+
+
+def write_empty(args) -> Logged:
+    return _write(args, empty_views(args.config["camera"]))
+
+
+def _write(args, arrays: dict) -> Logged:
+    write_npz(args.out, **arrays)
+    views, points = len(arrays["camera_poses"]), len(arrays["points"])
     print(f"{views} views, {points} points")
+    return Logged(metrics={"views": views, "points": points})

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 import trimesh
 
-from topgrasp import views
+from topgrasp import render
 from topgrasp.cli import main
 from topgrasp.config import load_config
 from topgrasp.geometry import fibonacci_sphere, look_at
 
 DEFAULTS = load_config()
-K = views.intrinsics(DEFAULTS["camera"])
+K = render.intrinsics(DEFAULTS["camera"])
 W, H = 640, 480
 # A quarter-resolution camera for the statistical tests: same field of view, fewer rays.
 SMALL = {"width": 160, "height": 120, "fx": 131.25, "fy": 131.25, "cx": 79.5, "cy": 59.5}
@@ -34,18 +34,18 @@ def head_on(distance: float) -> np.ndarray:
     return look_at(np.array([[0.0, 0.0, distance]]), np.zeros(3))[0]
 
 
-def render(mesh, pose, k=K, width=W, height=H, bounds=True):
-    scene = views.make_scene(mesh)
+def depth_of(mesh, pose, k=K, width=W, height=H, bounds=True):
+    scene = render.make_scene(mesh)
     hull = mesh.vertices if bounds else None  # as render_views: the vertices' window
-    return next(views.render_depths(scene, pose[None], k, width, height, hull))
+    return next(render.render_depths(scene, pose[None], k, width, height, hull))
 
 
 def test_box_face_head_on(tmp_path):
     path = tmp_path / "box.obj"
     trimesh.creation.box(extents=(0.2, 0.2, 0.02)).export(path)
-    mesh = views.load_mesh(str(path))
+    mesh = render.load_mesh(str(path))
     pose = head_on(0.5)  # top face at z = 0.01, so 0.49 m from the camera
-    depth, cosine = render(mesh, pose)
+    depth, cosine = depth_of(mesh, pose)
 
     # Pixel centres well inside / outside the face's projection (half width 525 * 0.1 / 0.49).
     v, u = np.mgrid[0:H, 0:W]
@@ -58,13 +58,13 @@ def test_box_face_head_on(tmp_path):
     ray_cos = 1 / np.sqrt(1 + ((u - 319.5) / 525) ** 2 + ((v - 239.5) / 525) ** 2)
     np.testing.assert_allclose(cosine[inside], ray_cos[inside], atol=1e-5)
 
-    points, pixels = views.back_project(depth, pose, K)
+    points, pixels = render.back_project(depth, pose, K)
     assert len(points) == np.count_nonzero(depth)
     np.testing.assert_allclose(points[:, 2], 0.01, atol=1e-5)
     assert np.all(np.abs(points[:, :2]) <= 0.1 + 1e-5)
     np.testing.assert_array_equal(depth[pixels[:, 0], pixels[:, 1]] > 0, True)
 
-    normals = views.estimate_normals(points, pose[:3, 3], radius=0.01, max_nn=30)
+    normals = render.estimate_normals(points, pose[:3, 3], radius=0.01, max_nn=30)
     np.testing.assert_allclose(normals, np.tile([0.0, 0.0, 1.0], (len(points), 1)), atol=1e-4)
 
 
@@ -72,7 +72,7 @@ def test_sphere_matches_analytic_intersection():
     radius = 0.1
     mesh = trimesh.creation.icosphere(subdivisions=5, radius=radius)
     pose = look_at(np.array([[0.3, -0.2, 0.35]]), np.array([0.02, 0.0, -0.01]))[0]
-    depth, cosine = render(mesh, pose)
+    depth, cosine = depth_of(mesh, pose)
 
     # Ray o + t d with d = R K^-1 [u, v, 1]; solve |o + t d|^2 = r^2 for the nearer root.
     v, u = np.mgrid[0:H, 0:W].astype(float)
@@ -98,13 +98,13 @@ def test_hull_and_bounding_box_windows_equal_the_full_frame():
     poses = look_at(np.concatenate([fibonacci_sphere(6, 0.4), [[0.0, 0.0, 0.03]]]), np.zeros(3))
     # One with the box cut by the image border.
     poses = np.concatenate([poses, look_at(np.array([[0.4, 0.0, 0.0]]), np.array([0, 0.22, 0]))])
-    scene = views.make_scene(mesh)
-    full = [(d.copy(), c.copy()) for d, c in views.render_depths(scene, poses, K, W, H)]
-    for points in (views.box_corners(mesh.bounds), mesh.convex_hull.vertices, mesh.vertices):
-        windows = views.pixel_windows(points, poses, K, W, H)
+    scene = render.make_scene(mesh)
+    full = [(d.copy(), c.copy()) for d, c in render.render_depths(scene, poses, K, W, H)]
+    for points in (render.box_corners(mesh.bounds), mesh.convex_hull.vertices, mesh.vertices):
+        windows = render.pixel_windows(points, poses, K, W, H)
         assert np.all(windows[-2] == (0, H - 1, 0, W - 1))  # the view from inside
         for (depth, cosine), (full_depth, full_cosine) in zip(
-            views.render_depths(scene, poses, K, W, H, points), full, strict=True
+            render.render_depths(scene, poses, K, W, H, points), full, strict=True
         ):
             np.testing.assert_array_equal(depth, full_depth)
             np.testing.assert_array_equal(cosine, full_cosine)
@@ -119,8 +119,8 @@ def test_vertices_give_the_hull_window():
     for mesh in (trimesh.creation.icosphere(3), trimesh.creation.annulus(0.02, 0.05, 0.03),
                  trimesh.Trimesh(rng.normal(0, 0.04, (300, 3)),
                                  rng.integers(0, 300, (200, 3)), process=False)):
-        np.testing.assert_array_equal(views.pixel_windows(mesh.vertices, poses, K, W, H),
-                                      views.pixel_windows(mesh.convex_hull.vertices, poses, K,
+        np.testing.assert_array_equal(render.pixel_windows(mesh.vertices, poses, K, W, H),
+                                      render.pixel_windows(mesh.convex_hull.vertices, poses, K,
                                                           W, H))
 
 
@@ -128,12 +128,12 @@ def test_obj_read_as_trimesh_reads_it(tmp_path):
     path = tmp_path / "mesh.obj"
     mesh = trimesh.creation.torus(0.05, 0.015)
     path.write_text(trimesh.exchange.obj.export_obj(mesh, include_texture=False))
-    ours, theirs = views.load_mesh(path), trimesh.load(path, force="mesh", process=False)
+    ours, theirs = render.load_mesh(path), trimesh.load(path, force="mesh", process=False)
     np.testing.assert_array_equal(ours.vertices, theirs.vertices)
     np.testing.assert_array_equal(ours.faces, theirs.faces)
     # Quads are left to trimesh, which splits them into triangles.
     path.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")
-    assert views.load_mesh(path).faces.shape == (2, 3)
+    assert render.load_mesh(path).faces.shape == (2, 3)
 
 
 def test_windows_of_a_hull_behind_or_beside_the_camera():
@@ -141,44 +141,44 @@ def test_windows_of_a_hull_behind_or_beside_the_camera():
     behind = look_at(np.array([[0.5, 0.0, 0.0]]), np.array([1.0, 0.0, 0.0]))
     beside = look_at(np.array([[0.5, -0.2, 0.0]]), np.array([0.5, 1.0, 0.0]))
     np.testing.assert_array_equal(  # the box behind the camera: no shortcut
-        views.pixel_windows(hull, behind, K, W, H), [[0, H - 1, 0, W - 1]])
-    r0, r1, c0, c1 = views.pixel_windows(hull, beside, K, W, H)[0]  # in front, out of view
+        render.pixel_windows(hull, behind, K, W, H), [[0, H - 1, 0, W - 1]])
+    r0, r1, c0, c1 = render.pixel_windows(hull, beside, K, W, H)[0]  # in front, out of view
     assert r0 > r1 or c0 > c1
-    depth, cosine = next(views.render_depths(views.make_scene(trimesh.creation.box(
+    depth, cosine = next(render.render_depths(render.make_scene(trimesh.creation.box(
         extents=(0.05, 0.05, 0.05))), beside, K, W, H, hull))
     assert np.count_nonzero(depth) == 0 and np.count_nonzero(cosine) == 0
 
 
-@pytest.mark.parametrize("rays_per_cast", [1, 30_000, views.RAYS_PER_CAST])
+@pytest.mark.parametrize("rays_per_cast", [1, 30_000, render.RAYS_PER_CAST])
 def test_views_cast_together_or_apart_are_the_same(monkeypatch, rays_per_cast):
     # One view per cast, a few, or all in one: the same images, and the reused images are
     # cleared from one view to the next.
     mesh = trimesh.creation.box(extents=(0.05, 0.05, 0.05))
     poses = look_at(fibonacci_sphere(5, 0.3), np.zeros(3))
-    scene, hull = views.make_scene(mesh), mesh.convex_hull.vertices
-    alone = [next(views.render_depths(scene, pose[None], K, W, H, hull))[0].copy()
+    scene, hull = render.make_scene(mesh), mesh.convex_hull.vertices
+    alone = [next(render.render_depths(scene, pose[None], K, W, H, hull))[0].copy()
              for pose in poses]
-    monkeypatch.setattr(views, "RAYS_PER_CAST", rays_per_cast)
-    together = views.render_depths(scene, poses, K, W, H, hull)
+    monkeypatch.setattr(render, "RAYS_PER_CAST", rays_per_cast)
+    together = render.render_depths(scene, poses, K, W, H, hull)
     for (depth, _), expected in zip(together, alone, strict=True):
         np.testing.assert_array_equal(depth, expected)
         assert np.count_nonzero(depth) > 1000
 
 
 def test_batches_keep_to_the_limit():
-    assert list(views._batches(np.array([5, 5, 0, 3, 12, 1]), 10)) == [[0, 1, 2], [3], [4], [5]]
-    assert list(views._batches(np.array([], int), 10)) == []
+    assert list(render._batches(np.array([5, 5, 0, 3, 12, 1]), 10)) == [[0, 1, 2], [3], [4], [5]]
+    assert list(render._batches(np.array([], int), 10)) == []
 
 
 @pytest.mark.parametrize("z", [0.5, 1.5])
 def test_axial_noise_std_matches_model(z):
     plate = trimesh.creation.box(extents=(4.0, 4.0, 0.01))
     pose = head_on(z + 0.005)
-    k = views.intrinsics(SMALL)
-    clean, cosine = render(plate, pose, k, 160, 120)
+    k = render.intrinsics(SMALL)
+    clean, cosine = depth_of(plate, pose, k, 160, 120)
     assert np.all(clean > 0)
     cfg = noise(sigma_base=0.0012, sigma_quad=0.0019)
-    noisy = views.apply_noise(clean, cosine, SMALL["fx"], cfg, np.random.default_rng(0))
+    noisy = render.apply_noise(clean, cosine, SMALL["fx"], cfg, np.random.default_rng(0))
     err = (noisy - clean).astype(float)
     sigma = 0.0012 + 0.0019 * (z - 0.4) ** 2
     assert abs(err.std() / sigma - 1) < 0.1
@@ -190,14 +190,14 @@ def test_disparity_quantization_arithmetic():
     cfg = noise(disparity_step=step)
     z = np.array([0.45, 0.6, 0.61, 1.2, 3.0])
     expected = fb / (np.round(fb / z / step) * step)
-    np.testing.assert_allclose(views.quantize(z, 525.0, cfg), expected, rtol=1e-12)
-    assert views.quantize(np.array([0.6]), 525.0, cfg)[0] == pytest.approx(0.6)  # d = 525/8
+    np.testing.assert_allclose(render.quantize(z, 525.0, cfg), expected, rtol=1e-12)
+    assert render.quantize(np.array([0.6]), 525.0, cfg)[0] == pytest.approx(0.6)  # d = 525/8
 
     # A tilted plate: every returned depth lies on the disparity grid, within half a step.
     plate = trimesh.creation.box(extents=(2.0, 2.0, 0.01))
     pose = look_at(np.array([[0.0, 0.5, 0.7]]), np.zeros(3))[0]
-    clean, cosine = render(plate, pose)
-    noisy = views.apply_noise(clean, cosine, 525.0, cfg, np.random.default_rng(0))
+    clean, cosine = depth_of(plate, pose)
+    noisy = render.apply_noise(clean, cosine, 525.0, cfg, np.random.default_rng(0))
     valid = clean > 0
     steps = fb / noisy[valid].astype(float) / step
     np.testing.assert_allclose(steps, np.round(steps), atol=2e-3)
@@ -208,9 +208,9 @@ def test_disparity_quantization_arithmetic():
 
 def test_grazing_dropout_removes_sphere_silhouette():
     mesh = trimesh.creation.icosphere(subdivisions=4, radius=0.1)
-    clean, cosine = render(mesh, head_on(0.5))
+    clean, cosine = depth_of(mesh, head_on(0.5))
     cfg = noise(grazing_start_deg=75.0, grazing_end_deg=90.0)
-    noisy = views.apply_noise(clean, cosine, 525.0, cfg, np.random.default_rng(3))
+    noisy = render.apply_noise(clean, cosine, 525.0, cfg, np.random.default_rng(3))
     valid = clean > 0
     angle = np.degrees(np.arccos(np.clip(cosine, 0, 1)))
     dropped = valid & (noisy == 0)
@@ -218,16 +218,16 @@ def test_grazing_dropout_removes_sphere_silhouette():
     ramp = valid & (angle >= 75)
     assert abs(dropped[ramp].mean() - np.mean((angle[ramp] - 75) / 15)) < 0.05
     # The outermost ring of the disc (a background 4-neighbour) is mostly gone.
-    rim = views.depth_edges(clean, 0.02)
+    rim = render.depth_edges(clean, 0.02)
     assert rim.sum() > 100 and dropped[rim].mean() > 0.6
 
 
 def test_edge_dropout_hits_borders_only():
     mesh = trimesh.creation.icosphere(subdivisions=4, radius=0.1)
-    clean, cosine = render(mesh, head_on(0.5))
-    noisy = views.apply_noise(clean, cosine, 525.0, noise(edge_dropout=1.0),
+    clean, cosine = depth_of(mesh, head_on(0.5))
+    noisy = render.apply_noise(clean, cosine, 525.0, noise(edge_dropout=1.0),
                               np.random.default_rng(0))
-    rim = views.depth_edges(clean, 0.02)
+    rim = render.depth_edges(clean, 0.02)
     assert np.all(noisy[rim] == 0)
     np.testing.assert_array_equal(noisy[~rim], clean[~rim])
 
@@ -240,18 +240,18 @@ def small_config(seed=0, **noise_settings):
 def test_same_seed_same_output_different_seed_differs():
     mesh = trimesh.creation.icosphere(subdivisions=3, radius=0.08)
     cfg = small_config()
-    first = views.render_views(mesh, cfg, np.random.default_rng(0))
-    again = views.render_views(mesh, cfg, np.random.default_rng(0))
+    first = render.render_views(mesh, cfg, np.random.default_rng(0))
+    again = render.render_views(mesh, cfg, np.random.default_rng(0))
     for key in first:
         np.testing.assert_array_equal(first[key], again[key])
-    other_seed = views.render_views(mesh, cfg, np.random.default_rng(1))
+    other_seed = render.render_views(mesh, cfg, np.random.default_rng(1))
     assert not np.array_equal(first["depth"], other_seed["depth"])
 
 
 def test_render_views_noise_free_box_normals_face_cameras():
     mesh = trimesh.creation.box(extents=(0.1, 0.06, 0.04))
     cfg = load_config({"views": {"count": 4, "radius": 0.5}, "noise": NOISE_FREE})
-    out = views.render_views(mesh, cfg, np.random.default_rng(0))
+    out = render.render_views(mesh, cfg, np.random.default_rng(0))
     offsets, half = out["view_offsets"], mesh.extents / 2
     for v, pose in enumerate(out["camera_poses"]):
         p = out["points"][offsets[v] : offsets[v + 1]].astype(float)
@@ -290,7 +290,7 @@ def test_cli_writes_views_contract(tmp_path):
     np.testing.assert_allclose(np.linalg.norm(data["normals"], axis=1), 1.0, atol=1e-5)
 
     # The noise stream follows from the object's seed.
-    expected = views.render_views(str(mesh_path), cfg, np.random.default_rng(7))
+    expected = render.render_views(str(mesh_path), cfg, np.random.default_rng(7))
     np.testing.assert_array_equal(data["depth"], expected["depth"])
 
     # Each point projects back to its pixel, at that pixel's depth.
@@ -308,9 +308,9 @@ def test_cli_writes_views_contract(tmp_path):
 def test_rejected_object_gets_empty_views(tmp_path):
     (tmp_path / "mesh.obj").write_text("")
     (tmp_path / "meta.json").write_text(json.dumps({"status": "rejected", "reason": "empty"}))
-    out = tmp_path / "views.npz"
+    out = tmp_path / "render.npz"
     main(["render", "--config", json.dumps(small_config()), "--mesh", str(tmp_path / "mesh.obj"),
-          "--seed", "0", "--out", str(out)])
+          "--object-meta", str(tmp_path / "meta.json"), "--seed", "0", "--out", str(out)])
     data = np.load(out)
     assert data["depth"].shape == (0, SMALL["height"], SMALL["width"])
     assert len(data["points"]) == 0 and list(data["view_offsets"]) == [0]
@@ -319,10 +319,10 @@ def test_rejected_object_gets_empty_views(tmp_path):
 def test_render_imports_only_what_it_uses():
     # A render job's start-up (docs/benchmarks.md): no trimesh, scipy, pandas or open3d's
     # visualization (plotly, dash); a full `import open3d` afterwards still works.
-    code = ("import sys; from topgrasp import views; "
+    code = ("import sys; from topgrasp import render; "
             "heavy = {'trimesh', 'scipy', 'pandas', 'dash', 'plotly', 'open3d.visualization'}; "
             "print(sorted(heavy & set(sys.modules))); import open3d; "
-            "assert open3d.geometry.PointCloud is views.o3d.geometry.PointCloud; "
-            "assert open3d.t.geometry.RaycastingScene is views.o3d.t.geometry.RaycastingScene")
+            "assert open3d.geometry.PointCloud is render.o3d.geometry.PointCloud; "
+            "assert open3d.t.geometry.RaycastingScene is render.o3d.t.geometry.RaycastingScene")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

@@ -22,15 +22,17 @@ envvars:
     "PATH",
 
 
+include: "workflow/rules/common.smk"
+
+
 wildcard_constraints:
     object="[A-Za-z0-9_-]+",
-    method="forest|cnn|ranking",
-    group="bottles|small|medium|large",
+    method="|".join(METHODS),
+    group="|".join(GROUPS),
     standoff="[01]",
     seed="[0-9]+",
 
 
-include: "workflow/rules/common.smk"
 include: "workflow/rules/meshes.smk"
 include: "workflow/rules/render.smk"
 include: "workflow/rules/grasps.smk"

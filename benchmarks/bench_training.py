@@ -1,7 +1,7 @@
 """Ranking CNN training cost: sampler bookkeeping and time to a training top-1.
 
 Synthetic hypothesis sets of realistic size (default 3000 hypotheses in 100 sets, 3×32×32,
-`topgrasp.ranking.synthetic_sets`), the paper's CNN with its default sizes.
+`topgrasp.synthetic.synthetic_sets`), the paper's CNN with its default sizes.
 
 (a) Bookkeeping of the Sec. V-B sampler per step (`update` + `sample`) against forward and
     backward of the same mini-batch (n = 64); target: ratio at most 0.25.
@@ -28,7 +28,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from torch import nn  # noqa: E402
 
-from topgrasp import ranking  # noqa: E402
+from topgrasp import models, ranking, synthetic, training  # noqa: E402
 from topgrasp.evaluate import top1_accuracy  # noqa: E402
 from topgrasp.models import GraspCNN, pick_device  # noqa: E402
 
@@ -72,14 +72,14 @@ def timed_training(method, x, set_id, y, device, steps, every, args):
         paused[0] += time.perf_counter() - now
 
     start = time.perf_counter()
-    ranking.train_ranking(model, x, set_id, y, steps, batch_size=args.batch_size, lr=args.lr,
+    training.train_ranking(model, x, set_id, y, steps, batch_size=args.batch_size, lr=args.lr,
                           weight_decay=args.weight_decay, offset=args.offset, rate=args.rate,
                           seed=args.seed, device=device, sampler=method, log=log,
                           log_every=every)
     curve = []
     for seconds, state in snapshots:
         model.load_state_dict(state)
-        scores = ranking.predict(model, x, device)
+        scores = models.predict(model, x, device)
         curve.append((seconds, top1_accuracy(scores, set_id, y, threshold=0.0)))
     return curve
 
@@ -146,7 +146,7 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     device = pick_device(args.device)
-    x, set_id, y = ranking.synthetic_sets(args.sets, args.per_set, size=args.size,
+    x, set_id, y = synthetic.synthetic_sets(args.sets, args.per_set, size=args.size,
                                           cross_noise=args.cross_noise, seed=args.seed)
     x = x.astype(np.float16)  # as the pipeline stores templates
     print(f"{len(y)} hypotheses in {args.sets} sets, {args.size}x{args.size}, "

@@ -16,4 +16,6 @@ training:
   cv_folds: 2
   classifier: {steps: 30}
   ranking: {steps: 30}
+  listnet: {steps: 30}
+  lambdarank: {rounds: 10}
   forest: {trees: 10}

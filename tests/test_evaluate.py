@@ -13,7 +13,7 @@ from topgrasp.evaluate import (
     summarize,
     top1_accuracy,
 )
-from topgrasp.forest import ProbeForest
+from topgrasp.methods.forest import ProbeForest
 from topgrasp.report import markdown, metrics_table, table5
 
 # Three sets: 0 has its positive on top, 1 has no positive, 2 has a negative on top of a

@@ -92,7 +92,7 @@ def test_cnn_model_file_round_trips_with_the_same_bytes(tmp_path):
 
     torch.manual_seed(0)
     net = GraspCNN()
-    info = {"template_shape": [32, 32], "settings": {"cnn": {}}, "tau": 0.5}
+    info = {"method": "cnn", "template_shape": [32, 32], "settings": {"cnn": {}}, "tau": 0.5}
     model_file.save(net, tmp_path / "a.model", info)
     model_file.save(net, tmp_path / "b.model", info)  # another (temporary) file name
     assert (tmp_path / "a.model").read_bytes() == (tmp_path / "b.model").read_bytes()
@@ -108,11 +108,23 @@ class Payload:
 
 
 def test_a_pickle_posing_as_a_model_is_refused_without_running(tmp_path, monkeypatch):
+    import io
+    import zipfile
+
     monkeypatch.chdir(tmp_path)
-    bad = tmp_path / "bad.model"
-    torch.save({"format": model_file.CNN_FORMAT, "state_dict": Payload()}, bad)
-    with pytest.raises(model_file.ModelFileError, match="not a topgrasp model file"):
-        model_file.load(bad)
+    pickled = io.BytesIO()
+    torch.save({"weight": Payload()}, pickled)
+    bare = tmp_path / "bare.model"  # a torch file, not a model file
+    bare.write_bytes(pickled.getvalue())
+    wrapped = tmp_path / "wrapped.model"  # a model file whose CNN payload is a pickle
+    with zipfile.ZipFile(wrapped, "w") as archive:
+        archive.writestr(model_file.HEADER, json.dumps({
+            "format": model_file.FORMAT, "kind": "cnn",
+            "info": {"method": "cnn", "template_shape": [32, 32], "settings": {"cnn": {}}}}))
+        archive.writestr(model_file.PAYLOAD, pickled.getvalue())
+    for bad in (bare, wrapped):
+        with pytest.raises(model_file.ModelFileError, match="not a topgrasp model file"):
+            model_file.load(bad)
     assert not (tmp_path / "PWNED").exists()
     empty = tmp_path / "empty.model"
     empty.write_bytes(b"")

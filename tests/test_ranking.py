@@ -2,18 +2,11 @@ import numpy as np
 import pytest
 import torch
 
-from topgrasp import ranking
 from topgrasp.evaluate import top1_accuracy
-from topgrasp.models import GraspCNN
-from topgrasp.ranking import (
-    TopRankSampler,
-    eq6_dense_loss,
-    eq7_loss,
-    naive_set_batches,
-    predict,
-    train_classifier,
-    train_ranking,
-)
+from topgrasp.models import GraspCNN, predict
+from topgrasp.ranking import TopRankSampler, eq6_dense_loss, eq7_loss, naive_set_batches
+from topgrasp.synthetic import synthetic_sets
+from topgrasp.training import train_classifier, train_ranking
 
 torch.set_num_threads(1)
 
@@ -291,8 +284,8 @@ def test_ranking_beats_classifier_on_confusable_sets():
     scores them by their positive share (0.75) and calls the top-1 of negative-only sets
     positive; the ranking model leaves confusable positives low and finds the easy ones."""
     seed = 0
-    x, set_id, y = ranking.synthetic_sets(42, 10, size=8, seed=seed)
-    x_test, set_test, y_test = ranking.synthetic_sets(42, 10, size=8, seed=100 + seed)
+    x, set_id, y = synthetic_sets(42, 10, size=8, seed=seed)
+    x_test, set_test, y_test = synthetic_sets(42, 10, size=8, seed=100 + seed)
     budget = dict(steps=300, batch_size=32, lr=3e-3, weight_decay=0.0, seed=seed)
     ranker = small_cnn(seed)
     train_ranking(ranker, x, set_id, y, offset=5.0, rate=50.0, **budget)
@@ -305,7 +298,7 @@ def test_ranking_beats_classifier_on_confusable_sets():
 
 @pytest.mark.parametrize("sampler", ["paper", "dense", "naive"])
 def test_training_is_deterministic(sampler, tmp_path):
-    x, set_id, y = ranking.synthetic_sets(9, 6, size=8, confusable=2, seed=1)
+    x, set_id, y = synthetic_sets(9, 6, size=8, confusable=2, seed=1)
     path = tmp_path / "x.npy"
     np.save(path, x.astype(np.float16))
     x16 = np.load(path, mmap_mode="r")  # as training reads it: a float16 memmap
@@ -323,7 +316,7 @@ def test_training_is_deterministic(sampler, tmp_path):
 
 
 def test_classifier_is_deterministic_and_logs():
-    x, _, y = ranking.synthetic_sets(6, 6, size=8, confusable=2, seed=2)
+    x, _, y = synthetic_sets(6, 6, size=8, confusable=2, seed=2)
     runs, logged = [], []
     for _ in range(2):
         model = small_cnn(4)

@@ -18,8 +18,8 @@ import numpy as np
 import pandas as pd
 
 from topgrasp import intervals, io, tracking
+from topgrasp.methods import BASELINES, OURS
 
-OURS, BASELINES = "ranking", ("forest", "cnn")  # the rows of the paper's Table 5
 # Per-set columns that are averaged into metrics; precision@k columns are added by k.
 SET_METRICS = ("top1", "top1_with_positive", "top_p", "oracle_p", "random_p",
                "always_negative", "has_positive")

@@ -1,12 +1,16 @@
-"""The paper's CNN (Kappler et al. 2015, used as baseline and ranking model in Sec. VI-B).
+"""The paper's CNN (Kappler et al. 2015, used as baseline and ranking model in Sec. VI-B), and
+scoring with it (`predict`).
 
 One network, two objectives: the classification baseline reads the score through a sigmoid
 and trains with binary cross-entropy (`BCEWithLogitsLoss`, numerically the same as a sigmoid
 layer followed by BCE); the ranking model uses the raw score F(x; w) with the loss of Eq. 7
 (`topgrasp.ranking`). The architecture is identical, so the objective is the only difference."""
 
+import numpy as np
 import torch
 from torch import nn
+
+EVAL_CHUNK = 1024  # hypotheses per forward pass where a whole pass over the data is needed
 
 
 class GraspCNN(nn.Module):
@@ -70,3 +74,21 @@ def pick_device(name: str = "auto") -> torch.device:
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     return torch.device(name)
+
+
+def batch(x, idx: np.ndarray, device: torch.device) -> torch.Tensor:
+    """Rows `idx` of x (float16 or float32, memmap or not) as float32 on `device`."""
+    return torch.from_numpy(np.asarray(x[idx], dtype=np.float32)).to(device)
+
+
+def predict(model: torch.nn.Module, x, device="cpu", batch_size: int = EVAL_CHUNK) -> np.ndarray:
+    """Raw scores F of every row of x, as float32 (for the classifier: logits, so threshold 0
+    is probability 0.5)."""
+    device = pick_device(device) if isinstance(device, str) else device
+    was_training = model.training
+    model.to(device).eval()
+    with torch.no_grad():
+        out = [model(batch(x, np.arange(i, min(i + batch_size, len(x))), device)).cpu()
+               for i in range(0, len(x), batch_size)]
+    model.train(was_training)
+    return torch.cat(out).numpy().astype(np.float32) if out else np.zeros(0, np.float32)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from topgrasp import model_file
+from topgrasp import methods, model_file
 from topgrasp.geometry import look_at
 from topgrasp.grasps import farthest_points, grasp_table
 from topgrasp.templates import object_templates, project
@@ -76,14 +76,6 @@ def hypotheses(points, pose, settings: dict, contact_points: int | None = None):
     return table, view
 
 
-def scores(model, templates: np.ndarray) -> np.ndarray:
-    if hasattr(model, "state_dict"):
-        from topgrasp.ranking import predict
-
-        return predict(model, templates, "cpu")
-    return model.score(templates)
-
-
 def top_grasp(model, info: dict, points: np.ndarray, pose: np.ndarray,
               contact_points: int | None = None) -> dict:
     """The best-scoring hypothesis of the cloud seen from `pose`, as a JSON-ready dict."""
@@ -95,7 +87,7 @@ def top_grasp(model, info: dict, points: np.ndarray, pose: np.ndarray,
         raise ValueError("no grasp hypothesis of this cloud yields a template: is the cloud "
                          "one object, in metres, seen from the given viewpoint?")
     templates, index = templates[keep], index[keep].reset_index(drop=True)
-    score = scores(model, templates)
+    score = methods.get(info["method"]).kind.score(model, templates, "cpu")
     best = int(np.argmax(score))
     grasp_id = int(index.loc[best, f"grasp_id_{info['standoff']}"])
     row = grasps.set_index("grasp_id").loc[grasp_id]

@@ -1,4 +1,6 @@
-"""Top-1 ranking for hypothesis sets (paper Sec. IV-V), its baselines and training loops.
+"""Top-1 ranking for hypothesis sets (paper Sec. IV-V): the loss of Eq. 7, its sampler, and
+the comparisons (dense Eq. 6, the naive set sampler). The training loops that use them are in
+`topgrasp.training`, the known-answer sets in `topgrasp.synthetic`.
 
 Data: hypotheses are rows; `x` (N, 3, H, W) float16 or float32 (a memmap is fine), `set_id`
 (N,) ints (the hypotheses of one set share an id; rows of a set need not be contiguous) and
@@ -10,9 +12,7 @@ Read top to bottom:
 2. `eq7_loss`: Eq. 7 on a mini-batch, with margins t+ and t- from the last known predictions;
 3. `TopRankSampler`: those last known predictions, per-set maxima, each hypothesis' Eq. 7
    error and the staleness term of Eq. 8 -> the distribution the next mini-batch is drawn from;
-4. the comparisons: `eq6_dense_loss` (exact maxima from a full pass) and `naive_set_batches`;
-5. training loops (`train_classifier`, `train_ranking`) and `predict`;
-6. `synthetic_sets`: small sets with a known answer (paper Fig. 1a, 2) for tests and benchmarks.
+4. the comparisons: `eq6_dense_loss` (exact maxima from a full pass) and `naive_set_batches`.
 
 Conventions used throughout:
 - Losses return the *sum* over the hypotheses they are given (the paper's objective is a sum);
@@ -22,19 +22,11 @@ Conventions used throughout:
 - Margins t+ and t- are constants in the gradient (the paper fixes the other side's maximum).
 """
 
-import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 import torch
-import torch.nn.functional as nnf
-from tqdm import tqdm
-
-from topgrasp.models import pick_device
-
-EVAL_CHUNK = 1024  # hypotheses per forward pass where a whole pass over the data is needed
-
 
 # ---------------------------------------------------------------------------------------------
 # 1. The squared hinge and segment maxima
@@ -83,6 +75,26 @@ def segment_max(values: np.ndarray, rows: np.ndarray,
     none = np.iinfo(np.int64).max
     arg = np.minimum.reduceat(np.where(is_max, rows, none), offsets)
     return best, np.where(arg == none, -1, arg)
+
+
+def segment_nth(values: np.ndarray, rows: np.ndarray, offsets: np.ndarray,
+                n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per segment: the min(n, P)-th largest of its P finite values, and its row (`n` = 1 is
+    `segment_max`). Order: by value, ties by lowest row; (-inf, -1) for a segment without
+    finite values."""
+    if n == 1:
+        return segment_max(values, rows, offsets)
+    segment = np.repeat(np.arange(len(offsets)), np.diff(np.append(offsets, len(values))))
+    finite = np.isfinite(values)
+    order = np.lexsort((rows, -values, segment))  # by segment, value descending, row
+    order = order[finite[order]]
+    counts = np.bincount(segment[order], minlength=len(offsets))
+    first = np.cumsum(counts) - counts
+    pick = first + np.minimum(n, counts) - 1  # the min(n, P)-th of each segment's order
+    has = counts > 0
+    best, arg = np.full(len(offsets), -np.inf), np.full(len(offsets), -1)
+    best[has], arg[has] = values[order[pick[has]]], rows[order[pick[has]]]
+    return best, arg
 
 
 # ---------------------------------------------------------------------------------------------
@@ -166,13 +178,18 @@ class TopRankSampler:
     A hypothesis is drawn with probability ∝ error + exp(-o + (c - u) / b), c the iteration of
     the last update (Eq. 8 with offset o and rate b), without replacement over all hypotheses
     of all sets. `count_history` holds (iteration, min count, max count) after each update, the
-    two curves of the paper's Fig. 6."""
+    two curves of the paper's Fig. 6.
+
+    `top_n` > 1 generalises Eq. 6/7 from the best positive to the n best (the paper's future
+    work, the `topn` method): a set's "best positive" (`best_pos`, `max_pos`) is then its
+    min(n, P)-th highest-scoring positive, which must beat the best negative by the margin
+    and carries the calibration term l(1 - F); n = 1 is Eq. 7 itself."""
 
     def __init__(self, set_id, y, batch_size: int = 64, offset: float = 5.0, rate: float = 50.0,
-                 seed: int = 0):
+                 seed: int = 0, top_n: int = 1):
         self.y = np.asarray(y).astype(np.int8)
         self.sets = SetIndex(set_id)
-        self.batch_size, self.offset, self.rate = batch_size, offset, rate
+        self.batch_size, self.offset, self.rate, self.top_n = batch_size, offset, rate, top_n
         self.rng = np.random.default_rng(seed)
         n, s = len(self.y), self.sets.n_sets
         self.pred = np.zeros(n)
@@ -205,8 +222,8 @@ class TopRankSampler:
         rows, offsets = self.sets.members(sets)
         positive = self.y[rows] > 0
         pred = self.pred[rows]
-        self.max_pos[sets], self.best_pos[sets] = segment_max(
-            np.where(positive, pred, -np.inf), rows, offsets)
+        self.max_pos[sets], self.best_pos[sets] = segment_nth(
+            np.where(positive, pred, -np.inf), rows, offsets, self.top_n)
         self.max_neg[sets], self.best_neg[sets] = segment_max(
             np.where(positive, -np.inf, pred), rows, offsets)
         self.error[rows] = eq7_per_hypothesis(pred, eq7_terms(rows, self))
@@ -319,197 +336,57 @@ def naive_set_batches(set_id, y, batch_size: int,
 
 
 # ---------------------------------------------------------------------------------------------
-# 5. Training loops, prediction and top-1 accuracy
+# 5. Listwise: ListNet's top-1 cross-entropy on batches of whole sets (the `listnet` method)
 # ---------------------------------------------------------------------------------------------
 
 
-def _setup(model: torch.nn.Module, seed: int, device) -> torch.device:
-    """Seed torch, prefer deterministic kernels, move the model; returns the device."""
-    device = pick_device(device) if isinstance(device, str) else device
-    torch.manual_seed(seed)
-    if device.type == "cuda":  # CPU kernels are deterministic already; asking costs 1.5 s
-        torch.use_deterministic_algorithms(True, warn_only=True)  # CUDA lacks a few of them
-    model.to(device).train()
-    return device
+def whole_set_batches(set_id, batch_size: int, rng: np.random.Generator) -> Iterator[np.ndarray]:
+    """Mini-batches of whole sets, forever; each sorted by row. Sets are taken in a fresh
+    seeded order each epoch, as many as fit into `batch_size` hypotheses (at least one, so a
+    set larger than `batch_size` is a batch of its own)."""
+    sets = SetIndex(set_id)
+    order, next_set = rng.permutation(sets.n_sets), 0
+    while True:
+        chosen, size = [], 0
+        while True:
+            if next_set == len(order):
+                order, next_set = rng.permutation(sets.n_sets), 0
+            k = order[next_set]
+            if chosen and (size + sets.size[k] > batch_size or k in chosen):
+                break  # full, or a new epoch came round to a set of this batch
+            chosen.append(k)
+            size += sets.size[k]
+            next_set += 1
+        rows, _ = sets.members(np.array(chosen))
+        yield np.sort(rows)
 
 
-def _batch(x, idx: np.ndarray, device: torch.device) -> torch.Tensor:
-    """Rows `idx` of x (float16 or float32, memmap or not) as float32 on `device`."""
-    return torch.from_numpy(np.asarray(x[idx], dtype=np.float32)).to(device)
+def listnet_loss(scores: torch.Tensor, set_id, y) -> torch.Tensor:
+    """ListNet (Cao et al. 2007) on the sets present, summed, plus Eq. 6's calibration terms.
 
-
-def _report(log: Callable | None, log_every: int, step: int, history: dict) -> None:
-    if log is not None and step % log_every == 0:
-        log(step, {key: values[-1] for key, values in history.items()})
-
-
-def _steps(steps: int, name: str):
-    """Steps 1..steps, with a progress bar in the job's log (stderr), at most every 10 s."""
-    return tqdm(range(1, steps + 1), desc=name, unit="step", file=sys.stderr, mininterval=10)
-
-
-def train_classifier(model: torch.nn.Module, x, y, steps: int, batch_size: int = 64,
-                     lr: float = 1e-3, weight_decay: float = 1e-4, seed: int = 0,
-                     device="cpu", log: Callable | None = None, log_every: int = 10) -> dict:
-    """The CNN baseline: BCE with logits on targets (y + 1) / 2, uniform mini-batches (a fresh
-    seeded permutation of all hypotheses per epoch), Adam. Returns {"loss": [per step]}."""
-    device = _setup(model, seed, device)
-    rng = np.random.default_rng(seed)
-    optimizer = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
-    target = torch.as_tensor((np.asarray(y) + 1) / 2, dtype=torch.float32)
-    n, queue = len(target), np.array([], dtype=np.int64)
-    history = {"loss": []}
-    for step in _steps(steps, "cnn"):
-        if len(queue) < min(batch_size, n):
-            queue = np.concatenate([queue, rng.permutation(n)])
-        idx, queue = np.sort(queue[:batch_size]), queue[batch_size:]
-        logits = model(_batch(x, idx, device))
-        loss = nnf.binary_cross_entropy_with_logits(logits, target[idx].to(device))
-        optimizer.zero_grad()
-        loss.backward()
-        optimizer.step()
-        history["loss"].append(loss.item())
-        _report(log, log_every, step, history)
-    return history
-
-
-def _dense_eq6_backward(model: torch.nn.Module, x, set_id, y, device: torch.device) -> float:
-    """Gradient of Eq. 6 over all hypotheses (exact maxima), mean per hypothesis; returns it.
-
-    Two passes keep memory at one chunk: scores of everything without a graph, the loss's
-    gradient with respect to those scores, then forward and backward again, chunk by chunk,
-    for the rows whose gradient is non-zero (the others add nothing). Same gradient as one big
-    pass up to rounding."""
-    n = len(y)
-    with torch.no_grad():
-        scores = torch.cat([model(_batch(x, np.arange(i, min(i + EVAL_CHUNK, n)), device))
-                            for i in range(0, n, EVAL_CHUNK)])
-    scores.requires_grad_(True)
-    loss = eq6_dense_loss(scores, set_id, y) / n
-    loss.backward()
-    grad = scores.grad
-    rows = torch.nonzero(grad).squeeze(1).cpu().numpy()
-    for i in range(0, len(rows), EVAL_CHUNK):
-        chunk = rows[i:i + EVAL_CHUNK]
-        model(_batch(x, chunk, device)).backward(grad[torch.as_tensor(chunk, device=device)])
-    return loss.item()
-
-
-def train_ranking(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: int = 64,
-                  lr: float = 1e-3, weight_decay: float = 1e-4, offset: float = 5.0,
-                  rate: float = 50.0, seed: int = 0, device="cpu", sampler: str = "paper",
-                  log: Callable | None = None, log_every: int = 10) -> dict:
-    """The ranking CNN: Adam on one of three objectives, `steps` optimizer steps.
-
-    - "paper": Eq. 7 on mini-batches of `batch_size` drawn by `TopRankSampler` (offset o,
-      rate b of Eq. 8); history also has "min_updates", "max_updates" (Fig. 6) per step;
-    - "dense": Eq. 6 on all hypotheses every step, exact maxima (`batch_size` unused);
-    - "naive": Eq. 6 on `naive_set_batches`, maxima within the batch.
-    The loss is the mean per hypothesis evaluated in the step. `log(step, metrics)` is called
-    every `log_every` steps with the latest entry of each history list."""
-    device = _setup(model, seed, device)
-    optimizer = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
-    history = {"loss": []}
-    if sampler == "paper":
-        state = TopRankSampler(set_id, y, batch_size, offset, rate, seed)
-        history.update(min_updates=[], max_updates=[])
-    elif sampler == "naive":
-        batches = naive_set_batches(set_id, y, batch_size, np.random.default_rng(seed))
-    elif sampler != "dense":
-        raise ValueError(f"unknown sampler {sampler!r}: paper, dense or naive")
-    set_id, y = np.asarray(set_id), np.asarray(y)
-
-    for step in _steps(steps, f"ranking ({sampler})"):
-        optimizer.zero_grad()
-        if sampler == "dense":
-            loss = _dense_eq6_backward(model, x, set_id, y, device)
-        else:
-            idx = state.sample() if sampler == "paper" else next(batches)
-            scores = model(_batch(x, idx, device))
-            if sampler == "paper":
-                total = eq7_loss(scores, idx, state)
-            else:
-                total = eq6_dense_loss(scores, set_id[idx], y[idx])
-            (total / len(idx)).backward()
-            loss = total.item() / len(idx)
-        optimizer.step()
-        history["loss"].append(loss)
-        if sampler == "paper":
-            # Feed back this step's predictions (made before the step), as in Fig. 3.
-            state.update(idx, scores, step)
-            history["min_updates"].append(state.count_history[-1][1])
-            history["max_updates"].append(state.count_history[-1][2])
-        _report(log, log_every, step, history)
-    return history
-
-
-def predict(model: torch.nn.Module, x, device="cpu", batch_size: int = EVAL_CHUNK) -> np.ndarray:
-    """Raw scores F of every row of x, as float32 (for the classifier: logits, so threshold 0
-    is probability 0.5)."""
-    device = pick_device(device) if isinstance(device, str) else device
-    was_training = model.training
-    model.to(device).eval()
-    with torch.no_grad():
-        out = [model(_batch(x, np.arange(i, min(i + batch_size, len(x))), device)).cpu()
-               for i in range(0, len(x), batch_size)]
-    model.train(was_training)
-    return torch.cat(out).numpy().astype(np.float32) if out else np.zeros(0, np.float32)
-
-
-# ---------------------------------------------------------------------------------------------
-# 6. Synthetic sets with a known answer (paper Fig. 1a and 2)
-# ---------------------------------------------------------------------------------------------
-
-
-def synthetic_sets(n_sets: int, per_set: int, size: int = 8, confusable: int = 3,
-                   cross_noise: float = 0.0,
-                   seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Hypothesis sets where top-1 ranking is easy and classification is not.
-
-    Three kinds of sets, by set id modulo 3 (every set but kind 1 has an *easy* positive, a
-    bright cross in channel 0 at a random place, a pattern no negative has, drawn on a clean
-    channel or, with `cross_noise` up to 1, on that share of the plain negatives' noise):
-    - 0 (I+-): the easy positive, `confusable` positives showing a confusable image, negatives;
-    - 1 (I-, negatives only): one negative showing a confusable image, plain negatives;
-    - 2 (I+-): the easy positive and plain negatives.
-    Confusable images are two fixed images (the same in every call, whatever the seed), so
-    identical pixels carry both labels, positive in confusable / (confusable + 1) of their
-    occurrences. Plain negatives are noise with a bar in channel 2. Rows are shuffled, so the
-    rows of a set are not contiguous.
-
-    A classifier scores confusable images near that share (0.75 by default), above the 0.5
-    threshold, so it calls the top-1 of every kind-1 set positive (paper Fig. 1a); a ranking
-    model may leave the confusable positives low (paper Fig. 2), since every set with a
-    positive has an easy one, and can be right in every set. Kind 2 lets easy positives be
-    the best of their set from the start. Returns x (N, 3, size, size) float32, set_id (N,),
-    y (N,) with N = n_sets · per_set."""
-    if per_set < confusable + 2:
-        raise ValueError("per_set must hold the easy positive, the confusables and a negative")
-    rng = np.random.default_rng(seed)
-    fixed = np.random.default_rng(12345)  # confusable images: the same in train and test
-    pool = fixed.uniform(0.0, 1.0, size=(2, 3, size, size)).astype(np.float32)
-    pool[:, 1, size // 4:size // 2, size // 4:size // 2] = 1.0
-
-    n = n_sets * per_set
-    x = rng.uniform(0.0, 0.4, size=(n, 3, size, size)).astype(np.float32)  # plain negatives
-    x[np.arange(n), 2, rng.integers(0, size, size=n), :] = 1.0
-    set_id = np.repeat(np.arange(n_sets), per_set)
-    y = -np.ones(n, dtype=np.int64)
-    first = np.arange(n_sets) * per_set  # each set's first row, before the shuffle
-    kind = np.arange(n_sets) % 3
-    # Easy positives: the first row of kinds 0 and 2, a cross in channel 0.
-    easy = first[kind != 1]
-    r, c = rng.integers(1, size - 1, size=(2, len(easy)))
-    x[easy, 0] *= cross_noise
-    x[easy, 0, r, :] = 1.0
-    x[easy, 0, :, c] = 1.0
-    y[easy] = 1
-    # Confusable positives (the next rows of kind 0) and negatives (the first row of kind 1).
-    conf_pos = (first[kind == 0][:, None] + 1 + np.arange(confusable)[None, :]).ravel()
-    conf_neg = first[kind == 1]
-    x[conf_pos] = pool[rng.integers(0, len(pool), size=len(conf_pos))]
-    x[conf_neg] = pool[rng.integers(0, len(pool), size=len(conf_neg))]
-    y[conf_pos] = 1
-
-    shuffle = rng.permutation(n)
-    return x[shuffle], set_id[shuffle], y[shuffle]
+    Per set with P > 0 positives: the cross-entropy between its labels normalised to sum 1
+    (1/P on each positive) and its top-1 probabilities softmax(F) over the set, i.e. the mean
+    of −log softmax(F)_i over its positives. A softmax cannot tell a set of good grasps from a
+    set of bad ones (it is blind to a shift of all scores), so, as Eq. 6 does, every set with a
+    positive adds l(1 − max F+) and every negative adds l(1 + F): sets without a positive
+    contribute through their negatives alone, and one threshold τ means the same in all sets."""
+    device = scores.device
+    ids = torch.as_tensor(np.asarray(set_id), device=device)
+    positive = torch.as_tensor(np.asarray(y), device=device) > 0
+    _, seg = torch.unique(ids, return_inverse=True)
+    n_sets = int(seg.max()) + 1
+    with torch.no_grad():  # a shift for a stable log-sum-exp; any constant per set is exact
+        top = torch.full((n_sets,), -torch.inf, dtype=scores.dtype, device=device)
+        top = top.scatter_reduce(0, seg, scores, "amax")
+    exp = torch.exp(scores - top[seg])
+    log_sum = torch.log(torch.zeros(n_sets, dtype=scores.dtype, device=device)
+                        .scatter_add(0, seg, exp)) + top
+    log_p = scores - log_sum[seg]
+    count = torch.zeros(n_sets, dtype=scores.dtype, device=device).scatter_add(
+        0, seg, positive.to(scores.dtype))
+    cross_entropy = -(positive * log_p / count.clamp(min=1)[seg]).sum()
+    best = _segment_argmax_torch(scores, seg, n_sets, positive)
+    has_pos = best < len(scores)
+    calibrate = has_pos * squared_hinge(1 - scores[best.clamp(max=len(scores) - 1)])
+    negatives = (~positive) * squared_hinge(1 + scores)
+    return cross_entropy + calibrate.sum() + negatives.sum()

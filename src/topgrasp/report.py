@@ -19,12 +19,18 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from topgrasp import io  # noqa: E402
-from topgrasp.evaluate import OURS  # noqa: E402
+from topgrasp import io, methods  # noqa: E402
+from topgrasp.methods import BASELINES, OURS  # noqa: E402
 from topgrasp.sources import GROUPS  # noqa: E402
 from topgrasp.tracking import Logged  # noqa: E402
 
-ROWS = {"forest": "Forest", "cnn": "CNN", "ranking": "OURS"}
+
+def label(method: str) -> str:
+    """A method's row label (its own name when it is not installed here)."""
+    return methods.registry()[method].label if method in methods.registry() else method
+
+
+ROWS = {method: label(method) for method in (*BASELINES, OURS)}  # Table 5's methods
 METRIC_COLUMNS = {"top1": "top-1", "top1_with_positive": "top-1, sets with a positive",
                   "top_p": "mean p of the pick"}
 
@@ -79,12 +85,27 @@ def table5(summary, differences, stats, standoff: int) -> pd.DataFrame:
     difference = {g: "n/a" for g in GROUPS}
     for r in differences[differences["standoff"] == standoff].itertuples():
         difference[r.group] = (f"{number(r.difference, r.low, r.high, '+')}"
-                               f" vs {ROWS.get(r.baseline, r.baseline)}")
+                               f" vs {label(r.baseline)}")
     table[f"{ROWS[OURS]} − best baseline"] = difference
     data = {g: data_rows(found, g, standoff) for g in GROUPS}
     table["always negative"] = {g: data[g][0] for g in GROUPS}
     table["sets with a positive"] = {g: data[g][1] for g in GROUPS}
     frame = pd.DataFrame(table).T[list(GROUPS)]
+    frame.columns = [g.capitalize() for g in GROUPS]
+    return frame
+
+
+def methods_table(summary: pd.DataFrame, standoff: int) -> pd.DataFrame:
+    """Table 5 widened to every trained method: top-1 [interval] per method and group, then
+    always negative; a method's rows in registry order (methods no longer installed last)."""
+    found = lookup(summary)
+    trained = set(summary.loc[summary["standoff"] == standoff, "method"])
+    present = [m for m in methods.registry() if m in trained]
+    present += sorted(trained - set(present))
+    table = {label(m): {g: cell(found, (g, standoff, m, "top1")) for g in GROUPS}
+             for m in present}
+    table["always negative"] = {g: data_rows(found, g, standoff)[0] for g in GROUPS}
+    frame = pd.DataFrame(table).T.reindex(columns=list(GROUPS))
     frame.columns = [g.capitalize() for g in GROUPS]
     return frame
 
@@ -95,14 +116,13 @@ def metrics_table(summary: pd.DataFrame, max_k: int) -> pd.DataFrame:
     random pick (mean p of each set) as the bounds of mean p."""
     found = lookup(summary)
     columns = {**METRIC_COLUMNS, **{f"precision_at_{k}": f"P@{k}" for k in range(1, max_k + 1)}}
-    methods = [m for m in ROWS if m in set(summary["method"])]
-    methods += sorted(set(summary["method"]) - set(methods))
+    present = [m for m in methods.registry() if m in set(summary["method"])]
+    present += sorted(set(summary["method"]) - set(present))
     rows = []
     for standoff in sorted(set(summary["standoff"])):
         for group in GROUPS:
-            for method in methods:
-                rows.append({"stand-off": standoff, "group": group,
-                             "method": ROWS.get(method, method),
+            for method in present:
+                rows.append({"stand-off": standoff, "group": group, "method": label(method),
                              **{label: cell(found, (group, standoff, method, metric))
                                 for metric, label in columns.items()}})
             for bound, metric in (("oracle", "oracle_p"), ("random pick", "random_p")):
@@ -203,6 +223,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--intervals", required=True, help="interval figure to write (PNG)")
     parser.add_argument("--metrics-csv", required=True, help="metrics table to write (CSV)")
     parser.add_argument("--metrics-md", required=True, help="metrics table to write (Markdown)")
+    parser.add_argument("--methods-csv", required=True,
+                        help="every method's top-1, first stand-off, to write (CSV)")
+    parser.add_argument("--methods-md", required=True, help="the same as Markdown")
     parser.add_argument("--fig6", required=True, help="Fig. 6 to write (PNG)")
 
 
@@ -224,6 +247,11 @@ def run(args) -> Logged:
     io.write_csv(args.metrics_csv, metrics)
     io.write_text(args.metrics_md, markdown(
         metrics, "Metrics on test objects [95% interval over objects]", index=False))
+    wide = methods_table(summary, args.standoffs[0])
+    io.write_csv(args.methods_csv, wide.reset_index(names=""))
+    io.write_text(args.methods_md, markdown(
+        wide, f"Every method's top-1 on test objects [95% interval], stand-off "
+              f"{args.standoffs[0]}"))
     histories = {}
     for group, path in zip(GROUPS, args.fig6_histories, strict=True):
         with np.load(path) as data:
@@ -231,4 +259,4 @@ def run(args) -> Logged:
     draw_fig6(histories, Path(args.fig6))
     written = [path for table in tables for path in table[1:]]
     return Logged(artifacts=[*written, args.intervals, args.metrics_csv, args.metrics_md,
-                             args.fig6])
+                             args.methods_csv, args.methods_md, args.fig6])

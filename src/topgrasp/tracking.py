@@ -36,7 +36,7 @@ class Logged:
     params: dict = field(default_factory=dict)
     metrics: dict = field(default_factory=dict)
     artifacts: list = field(default_factory=list)
-    model: tuple | None = None  # (model, example input), see log_model
+    model: tuple | None = None  # (ModelKind, model, example input), see log_model
     parent_metrics: dict = field(default_factory=dict)
 
 
@@ -288,28 +288,10 @@ def _deferred_run(name: str, tags: dict):
         io.write_json(spool / f"{start}-{name.replace('/', '-')}-{os.getpid()}.json", record)
 
 
-def log_model(run: JobRun, model, example) -> None:
-    """The trained model in the child run: mlflow.pytorch for the CNNs, mlflow.sklearn for
-    the forest (its probe cells as a separate artifact). Requirements are given, not
-    inferred, so logging stays fast and offline. `example`: one input (1,3,H,W float32); the
-    CNN is stored as an exported graph (MLflow's pt2 format, no pickle), traced on it."""
+def log_model(run: JobRun, kind, model, example) -> None:
+    """The trained model in the child run `run`, as its ModelKind (topgrasp.methods) logs it;
+    `example`: one input (1,3,H,W float32)."""
     import mlflow
 
     with mlflow.start_run(run_id=run.run_id, nested=True):
-        if hasattr(model, "state_dict"):
-            import mlflow.pytorch
-            import torch
-
-            retry_locked(mlflow.pytorch.log_model, model.cpu().eval(), name="model",
-                         input_example=example,
-                         pip_requirements=[f"torch=={torch.__version__.split('+')[0]}"])
-        else:
-            import mlflow.sklearn
-            import sklearn
-
-            # Our own forest: its trees' node storage is the one type skops asks us to vouch for.
-            retry_locked(mlflow.sklearn.log_model, model.forest, name="model",
-                         serialization_format="skops",
-                         skops_trusted_types=["sklearn.tree._tree.Tree"],
-                         pip_requirements=[f"scikit-learn=={sklearn.__version__}"])
-            retry_locked(mlflow.log_dict, {"cells": model.cells.tolist()}, "probe_cells.json")
+        kind.log(model, example)

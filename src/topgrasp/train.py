@@ -1,8 +1,7 @@
 """Training of one (method, group, stand-off, seed), and the scores it keeps for evaluate.
 
-Methods: `forest` (probe forest, topgrasp.forest), `cnn` (the paper's CNN baseline trained
-for classification with binary cross-entropy) and `ranking` (the same CNN trained with the
-top-1 ranking loss, Eq. 7, and its sampler, topgrasp.ranking). Every method gets its
+A method is a plug-in of topgrasp.methods (the paper's three: `forest`, `cnn`, `ranking`).
+Every method gets its
 threshold τ the same way: cross-validation by object on the training objects only (each fold's
 held-out scores come from a model trained on the other folds, τ maximizes their top-1). Then
 the model is trained on all training objects and scores the test objects. The job writes the
@@ -16,10 +15,8 @@ import time
 import numpy as np
 import pandas as pd
 
-from topgrasp import io, model_file, tracking
+from topgrasp import io, methods, model_file, tracking
 from topgrasp.evaluate import choose_threshold, object_folds, top1_accuracy
-
-METHODS = ("forest", "cnn", "ranking")
 
 
 class Split:
@@ -53,52 +50,26 @@ class Split:
         return part
 
 
-def fit(method: str, data: Split, config: dict, seed: int, device, log=None):
-    """Train `method` on `data`; returns (model, score function x -> scores, history)."""
-    training = config["training"]
-    if method == "forest":
-        from topgrasp.forest import ProbeForest
-
-        settings = training["forest"]
-        forest = ProbeForest(data.x.shape[-1], settings["probes"], settings["trees"],
-                             settings["max_depth"], settings["min_samples_leaf"], seed)
-        forest.fit(np.asarray(data.x), data.y)
-        return forest, forest.score, {}
-    import torch
-
-    from topgrasp import models, ranking
-
-    torch.manual_seed(seed)  # the initial weights are part of what the seed fixes
-    net = models.GraspCNN(size=data.x.shape[-1], **training["cnn"])
-    if method == "cnn":
-        settings = training["classifier"]
-        history = ranking.train_classifier(
-            net, data.x, data.y, steps=settings["steps"], batch_size=settings["batch_size"],
-            lr=settings["lr"], weight_decay=settings["weight_decay"], seed=seed, device=device,
-            log=log)
-    else:
-        settings = training["ranking"]
-        history = ranking.train_ranking(
-            net, data.x, data.set_id, data.y, steps=settings["steps"],
-            batch_size=settings["batch_size"], lr=settings["lr"],
-            weight_decay=settings["weight_decay"], offset=settings["offset"],
-            rate=settings["rate"], seed=seed, device=device, sampler=settings["sampler"],
-            log=log)
-    return net, lambda x: ranking.predict(net, x, device), history
+def fit(method, data: Split, training: dict, seed: int, device, log=None):
+    """Train `method` (a methods.Method) on `data`; returns (model, score function x ->
+    scores, history)."""
+    model, history = method.fit(data, training, seed, device, log)
+    return model, lambda x: method.kind.score(model, x, device), history
 
 
-def out_of_fold_scores(method, data: Split, config, seed, device):
+def out_of_fold_scores(method, data: Split, training, seed, device):
     """Each training hypothesis scored by a model that never saw its object (folds by
     object), and its fold; with one training object, its own in-sample scores (fold −1)."""
-    folds = min(config["training"]["cv_folds"], len(np.unique(data.objects)))
+    folds = min(training["cv_folds"], len(np.unique(data.objects)))
     if folds < 2:
-        _, score, _ = fit(method, data, config, seed, device)
+        _, score, _ = fit(method, data, training, seed, device)
         return score(np.asarray(data.x)), np.full(len(data), -1)
     fold = object_folds(data.objects, folds, seed)
     scores = np.zeros(len(data))
     for k in range(folds):
         held_out = np.flatnonzero(fold == k)
-        _, score, _ = fit(method, data.subset(np.flatnonzero(fold != k)), config, seed, device)
+        _, score, _ = fit(method, data.subset(np.flatnonzero(fold != k)), training, seed,
+                          device)
         scores[held_out] = score(np.asarray(data.x[held_out]))
     return scores, fold
 
@@ -111,10 +82,11 @@ SCORE_COLUMNS = ["method", "group", "standoff", "seed", "split", "set", "object"
                  "y", "p", "score", "fold"]
 
 
-def train_and_score(method, group, standoff, seed, train: Split, test: Split, config, device):
+def train_and_score(method, group, standoff, seed, train: Split, test: Split, training,
+                    device):
     """Everything one training job gives: the model, τ, sizes, timings, and the kept scores
     (out-of-fold scores of the training hypotheses, the final model's of the test ones)."""
-    keys = {"method": method, "group": group, "standoff": standoff, "seed": seed}
+    keys = {"method": method.name, "group": group, "standoff": standoff, "seed": seed}
     result = {**keys, "train_hypotheses": len(train), "test_hypotheses": len(test),
               "train_sets": int(len(np.unique(train.set_id))),
               "test_sets": int(len(np.unique(test.set_id))),
@@ -124,9 +96,9 @@ def train_and_score(method, group, standoff, seed, train: Split, test: Split, co
         return {**result, "tau": float("nan"), "cv_top1": float("nan"), "model": None,
                 "history": {}, "scores": empty}
     start = time.perf_counter()
-    train_scores, fold = out_of_fold_scores(method, train, config, seed, device)
+    train_scores, fold = out_of_fold_scores(method, train, training, seed, device)
     tau = choose_threshold(train_scores, train.set_id, train.y)
-    model, score, history = fit(method, train, config, seed, device, log=tracking.log_step)
+    model, score, history = fit(method, train, training, seed, device, log=tracking.log_step)
     scores = pd.concat([kept_scores(train, "train", train_scores, fold),
                         kept_scores(test, "test", score(np.asarray(test.x)), -1)],
                        ignore_index=True).assign(**keys)[SCORE_COLUMNS]
@@ -137,7 +109,7 @@ def train_and_score(method, group, standoff, seed, train: Split, test: Split, co
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--method", choices=METHODS, required=True)
+    parser.add_argument("--method", required=True, help="a method of topgrasp.methods")
     parser.add_argument("--group", required=True)
     parser.add_argument("--standoff", type=int, choices=(0, 1), required=True)
     parser.add_argument("--seed", type=int, required=True)
@@ -157,31 +129,27 @@ def add_arguments(parser) -> None:
 DATA_SETTINGS = ("camera", "views", "grasps", "templates", "sets")
 
 
-def model_info(result: dict, config: dict) -> dict:
-    """What a model file says about its model (topgrasp.model_file)."""
+def model_info(result: dict, config: dict, method) -> dict:
+    """What a model file says about its model (topgrasp.model_file): the job, τ, and the
+    settings of its data and of its method."""
     keys = ("method", "group", "standoff", "seed", "tau", "template_shape")
     return {**{key: result[key] for key in keys},
             "settings": {**{key: config[key] for key in DATA_SETTINGS},
-                         "cnn": config["training"].get("cnn")}}  # None for the forest
+                         **{key: config["training"][key] for key in method.config}}}
 
 
 def run(args) -> tracking.Logged:
-    device = None
-    if args.method != "forest":
-        import torch
-
-        from topgrasp import models
-
-        torch.set_num_threads(args.threads)  # the rule's `threads`: jobs share the machine
-        device = models.pick_device(args.config["training"]["device"])
+    method = methods.get(args.method)
+    # The rule's `threads`: jobs share the machine.
+    training = {**args.config["training"], "threads": args.threads}
     train, test = (Split(templates, index, args.standoff) for templates, index in
                    ((args.train_templates, args.train_index),
                     (args.test_templates, args.test_index)))
-    result = train_and_score(args.method, args.group, args.standoff, args.seed, train, test,
-                             args.config, device)
+    result = train_and_score(method, args.group, args.standoff, args.seed, train, test,
+                             training, training["device"])
     model, history = result.pop("model"), result.pop("history")
     io.write_parquet(args.scores, result.pop("scores"))
-    model_file.save(model, args.model, model_info(result, args.config))
+    model_file.save(model, args.model, model_info(result, args.config, method))
     io.write_npz(args.history, **{k: np.asarray(v) for k, v in history.items()})
     io.write_json(args.metrics, result)
     print(json.dumps(result, indent=2))
@@ -189,7 +157,7 @@ def run(args) -> tracking.Logged:
             "seed": args.seed}
     example = np.zeros((1, 3, *result["template_shape"]), np.float32)
     return tracking.Logged(
-        params={**keys, "device": str(device),
+        params={**keys, "device": training["device"],
                 "settings": json.dumps(args.config["training"], sort_keys=True)},
         metrics={k: v for k, v in result.items() if k not in keys},  # those are params
-        artifacts=[args.metrics], model=None if model is None else (model, example))
+        artifacts=[args.metrics], model=None if model is None else (method.kind, model, example))

@@ -5,8 +5,9 @@ import sys
 
 from snakemake.exceptions import WorkflowError
 
+from topgrasp import methods
 from topgrasp.dataset import SPLITS
-from topgrasp.train import DATA_SETTINGS, METHODS
+from topgrasp.train import DATA_SETTINGS
 from topgrasp.sources import GROUPS, ConfigError, list_objects
 
 # Jobs call `topgrasp`: find the one installed beside this Snakemake's Python even when its
@@ -15,8 +16,16 @@ os.environ["PATH"] = os.pathsep.join([os.path.dirname(sys.executable), os.enviro
 
 try:
     OBJECTS = list_objects(config).set_index("object")
-except ConfigError as error:
+    REGISTRY = methods.registry()
+except (ConfigError, methods.MethodError) as error:
     raise WorkflowError(f"config error: {error}") from None
+# The methods to train: training.methods, or every installed one (topgrasp.methods).
+METHODS = config["training"]["methods"] or list(REGISTRY)
+if set(METHODS) - set(REGISTRY):
+    raise WorkflowError(
+        f"config error: training.methods names {sorted(set(METHODS) - set(REGISTRY))}, "
+        f"which are not installed methods ({', '.join(REGISTRY)})"
+    )
 
 
 def stage_config(*keys):
@@ -53,8 +62,7 @@ def method_config(method):
     """A training method's slice of the config: changing one method's settings reruns only
     that method's jobs (and the tables)."""
     training = config["training"]
-    own = {"forest": ["forest"], "cnn": ["cnn", "classifier"], "ranking": ["cnn", "ranking"]}
-    keys = ["device", "threads", "cv_folds", *own[method]]
+    keys = ["device", "threads", "cv_folds", *REGISTRY[method].config]
     # The data's settings go into the model file, for topgrasp predict.
     data = {key: config[key] for key in DATA_SETTINGS}
     return json.dumps(

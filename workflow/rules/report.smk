@@ -24,6 +24,10 @@ rule report:
             "results/metrics_table.csv", caption="../report/metrics_table.rst", category="Metrics"
         ),
         metrics_md="results/metrics_table.md",
+        methods=report(
+            "results/methods_table.csv", caption="../report/methods_table.rst", category="Metrics"
+        ),
+        methods_md="results/methods_table.md",
         fig6=report("results/fig6.png", caption="../report/fig6.rst", category="Fig. 6"),
     log:
         "logs/report.log",
@@ -39,4 +43,5 @@ rule report:
         " --table5-csv {output.tables_csv:q} --table5-md {output.tables_md:q}"
         " --table5-png {output.tables_png:q} --intervals {output.intervals:q}"
         " --metrics-csv {output.metrics:q} --metrics-md {output.metrics_md:q}"
+        " --methods-csv {output.methods:q} --methods-md {output.methods_md:q}"
         " --fig6 {output.fig6:q} > {log:q} 2>&1"

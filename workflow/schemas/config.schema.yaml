@@ -253,8 +253,14 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: The three methods of Table 5 (docs/learning.md).
+    description: The training methods (docs/learning.md), Table 5's three among them.
     properties:
+      methods:
+        type: [array, "null"]
+        items: {type: string, description: A method's name (topgrasp.methods).}
+        minItems: 1
+        default: null
+        description: The methods to train; null is every installed method (topgrasp.methods, plug-ins included).
       seeds:
         type: array
         items: {type: integer, minimum: 0, description: A training seed.}
@@ -313,6 +319,38 @@ properties:
                  description: "b of Eq. 8: staleness grows as exp((c - u) / b)."}
           sampler: {type: string, enum: [paper, dense, naive], default: paper,
                     description: "paper: Eq. 7 + Sec. V-B; dense: Eq. 6 on full passes; naive: Sec. V's set sampler."}
+      listnet:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: The CNN trained listwise (ListNet top-1 cross-entropy + Eq. 6's calibration, whole-set batches).
+        properties:
+          steps: {type: integer, minimum: 1, default: 1500, description: Optimizer (Adam) steps.}
+          batch_size: {type: integer, minimum: 1, default: 64,
+                       description: "Hypotheses per mini-batch, filled with whole sets (at least one)."}
+          lr: {type: number, exclusiveMinimum: 0, default: 0.001, description: Adam learning rate.}
+          weight_decay: {type: number, minimum: 0, default: 0.0001, description: Adam weight decay.}
+      topn:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "Eq. 7 generalised to the n best positives (the ranking block's steps, sampler and optimizer)."
+        properties:
+          n: {type: integer, minimum: 1, default: 3,
+              description: "The min(n, P)-th best positive of a set must beat its best negative."}
+      lambdarank:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "LightGBM's LambdaRank on random probe cells, one query per set."
+        properties:
+          probes: {type: integer, minimum: 1, default: 100, description: Random cells per channel.}
+          leaves: {type: integer, minimum: 2, default: 31, description: Leaves per tree.}
+          rounds: {type: integer, minimum: 1, default: 200, description: Boosting rounds (trees).}
+          learning_rate: {type: number, exclusiveMinimum: 0, default: 0.05, description: Shrinkage.}
+          min_child_samples: {type: integer, minimum: 1, default: 20, description: Fewest hypotheses in a leaf.}
+          truncation_level: {type: integer, minimum: 1, default: 3,
+                             description: "lambdarank_truncation_level: pairs are formed with the top positions only."}
       forest:
         type: object
         additionalProperties: false

@@ -1,0 +1,85 @@
+"""The training methods, as plug-ins: one module per method, each defining `METHOD`.
+
+A `Method` says everything the pipeline needs of it: its name (the `{method}` wildcard and
+file names), its row label in the tables, the blocks of `config["training"]` it reads (its
+jobs rerun exactly when one of them changes), `fit`, and its `ModelKind`: how its models are
+stored in a model file, scored, and logged to MLflow. The Snakefile's wildcards, the train
+jobs, the tables, model files, `topgrasp predict` and MLflow's model logging all read this
+registry; nothing else names a method.
+
+Methods come from the modules in BUILTIN and from any installed package that declares an
+entry point in the group `topgrasp.methods` (in its pyproject.toml:
+`[project.entry-points."topgrasp.methods"] mine = "my_package.my_method"`, the module
+defining METHOD). Which of them run is `training.methods` (default: all)."""
+
+import functools
+import importlib
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib.metadata import entry_points
+from typing import Any
+
+BUILTIN = ("forest", "cnn", "ranking", "listnet", "lambdarank", "topn")
+ENTRY_POINT_GROUP = "topgrasp.methods"
+# Table 5's rows (paper Sec. VI): OURS against the better of its baselines.
+OURS, BASELINES = "ranking", ("forest", "cnn")
+
+
+@dataclass(frozen=True)
+class ModelKind:
+    """How a family of models is stored, scored and logged.
+
+    save(model) -> bytes and load(bytes, info) -> model: the payload of a model file (no
+    pickle: loading runs no code of the file); score(model, x, device) -> scores (N,) for
+    templates x (N,3,H,W); log(model, example): the model into the active MLflow run."""
+
+    name: str
+    save: Callable[[Any], bytes]
+    load: Callable[[bytes, dict], Any]
+    score: Callable[[Any, Any, Any], Any]
+    log: Callable[[Any, Any], None]
+
+
+@dataclass(frozen=True)
+class Method:
+    """One training method. `fit(data, training, seed, device, log) -> (model, history)`:
+    train on `data` (a train.Split) with the validated `config["training"]`; `log(step,
+    metrics)` takes the live training curve; history maps names to per-step lists
+    (written to results/metrics/...npz)."""
+
+    name: str
+    label: str
+    config: tuple[str, ...]
+    fit: Callable
+    kind: ModelKind
+
+
+class MethodError(ValueError):
+    """A method module that cannot be registered, with the reason."""
+
+
+@functools.cache
+def registry() -> dict[str, Method]:
+    """Every installed method by name: the built-in ones first, then the entry points'."""
+    modules = [importlib.import_module(f"topgrasp.methods.{name}") for name in BUILTIN]
+    modules += [point.load() for point in entry_points(group=ENTRY_POINT_GROUP)]
+    methods = {}
+    for module in modules:
+        method = getattr(module, "METHOD", None)
+        if not isinstance(method, Method):
+            raise MethodError(f"method module {module.__name__} defines no METHOD (a Method)")
+        if not re.fullmatch(r"[a-z][a-z0-9_]*", method.name):
+            raise MethodError(f"method name {method.name!r} (module {module.__name__}) must be "
+                              "lower-case letters, digits and _")
+        if method.name in methods:
+            raise MethodError(f"two modules define the method {method.name!r}")
+        methods[method.name] = method
+    return methods
+
+
+def get(name: str) -> Method:
+    methods = registry()
+    if name not in methods:
+        raise MethodError(f"unknown method {name!r}: installed are {', '.join(methods)}")
+    return methods[name]

@@ -1,0 +1,76 @@
+"""`cnn`: the paper's CNN baseline (topgrasp.models.GraspCNN) trained for classification with
+binary cross-entropy on uniform mini-batches (topgrasp.training.train_classifier).
+
+Its ModelKind, shared by every method that trains a GraspCNN: the model file's payload is
+torch.save of the state dict, read back with torch.load(weights_only=True), tensors only, so
+no code runs on loading; the network is rebuilt from the model info's `cnn` settings."""
+
+from io import BytesIO
+
+from topgrasp.methods import Method, ModelKind
+
+
+def new_network(data, training: dict, seed: int):
+    """A freshly initialised GraspCNN for `data`'s templates; the seed fixes its weights."""
+    import torch
+
+    from topgrasp.models import GraspCNN
+
+    torch.set_num_threads(training["threads"])  # the job's share of the machine
+    torch.manual_seed(seed)
+    return GraspCNN(size=data.x.shape[-1], **training["cnn"])
+
+
+def fit(data, training: dict, seed: int, device, log=None):
+    from topgrasp.training import train_classifier
+
+    net, settings = new_network(data, training, seed), training["classifier"]
+    history = train_classifier(
+        net, data.x, data.y, steps=settings["steps"], batch_size=settings["batch_size"],
+        lr=settings["lr"], weight_decay=settings["weight_decay"], seed=seed, device=device,
+        log=log)
+    return net, history
+
+
+def save(model) -> bytes:
+    import torch
+
+    # Through memory: torch names the archive's folder after a file's name, which would put
+    # a temporary name into the model file's bytes.
+    buffer = BytesIO()
+    torch.save(model.state_dict(), buffer)
+    return buffer.getvalue()
+
+
+def load(payload: bytes, info: dict):
+    import torch
+
+    from topgrasp.models import GraspCNN
+
+    state = torch.load(BytesIO(payload), map_location="cpu", weights_only=True)
+    net = GraspCNN(size=info["template_shape"][-1], **info["settings"]["cnn"])
+    net.load_state_dict(state)
+    return net.eval()
+
+
+def score(model, x, device):
+    from topgrasp.models import predict
+
+    return predict(model, x, device)
+
+
+def log_model(model, example) -> None:
+    """The CNN as an exported graph (MLflow's pt2 format, no pickle), traced on `example`
+    (one input, 1×3×H×W float32). Requirements are given, not inferred: fast and offline."""
+    import mlflow.pytorch
+    import torch
+
+    from topgrasp.tracking import retry_locked
+
+    retry_locked(mlflow.pytorch.log_model, model.cpu().eval(), name="model",
+                 input_example=example,
+                 pip_requirements=[f"torch=={torch.__version__.split('+')[0]}"])
+
+
+KIND = ModelKind("cnn", save, load, score, log_model)
+METHOD = Method(name="cnn", label="CNN", config=("cnn", "classifier"), fit=fit, kind=KIND)

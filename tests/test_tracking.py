@@ -189,3 +189,21 @@ def test_training_steps_are_logged_live_inside_a_job_only(invocation):
     history = MlflowClient(os.environ["MLFLOW_TRACKING_URI"]).get_metric_history(
         run.run_id, "loss")
     assert [(m.step, m.value) for m in history] == [(10, 0.1), (20, 0.05)]
+
+
+def test_tuning_candidates_are_nested_runs_of_the_job(invocation):
+    from mlflow.tracking import MlflowClient
+
+    logged = tracking.Logged(metrics={"cv_top1": 0.8}, children=[
+        (f"candidate lr={lr}", tracking.Logged(params={"candidate": f"lr={lr}"},
+                                               metrics={"cv_top1": top1}))
+        for lr, top1 in ((0.1, 0.7), (0.01, 0.8))])
+    with tracking.job_run("train", {"method": "cnn"}) as run:
+        tracking.log(run, logged)
+    client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])
+    nested = client.search_runs([os.environ["MLFLOW_EXPERIMENT_ID"]],
+                                f"tags.mlflow.parentRunId = '{run.run_id}'")
+    assert sorted(r.info.run_name for r in nested) == ["train/cnn/candidate lr=0.01",
+                                                       "train/cnn/candidate lr=0.1"]
+    assert {r.data.metrics["cv_top1"] for r in nested} == {0.7, 0.8}
+    assert all(r.info.status == "FINISHED" for r in nested)

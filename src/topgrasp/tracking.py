@@ -38,6 +38,7 @@ class Logged:
     artifacts: list = field(default_factory=list)
     model: tuple | None = None  # (ModelKind, model, example input), see log_model
     parent_metrics: dict = field(default_factory=dict)
+    children: list = field(default_factory=list)  # (name, Logged): nested runs of the job
 
 
 # The live (not deferred) job run of this process, for log_step; set by job_run.
@@ -63,6 +64,8 @@ def log(run, logged: Logged) -> None:
     if logged.parent_metrics:
         with invocation_run() as parent:
             parent.metrics(numbers(logged.parent_metrics))
+    for name, child in logged.children:
+        run.child(name, child)
 
 
 def retry_locked(call, *args, attempts: int = 60, **kwargs):
@@ -205,6 +208,15 @@ class JobRun:
 
     def artifact(self, path) -> None:
         retry_locked(self.client.log_artifact, self.run_id, str(path))
+
+    def child(self, name: str, logged: Logged) -> None:
+        """A nested run under this one (e.g. one tuning candidate), holding `logged`."""
+        parent = retry_locked(self.client.get_run, self.run_id)
+        run = retry_locked(self.client.create_run, parent.info.experiment_id,
+                           run_name=f"{parent.info.run_name}/{name}",
+                           tags={"mlflow.parentRunId": self.run_id})
+        log(JobRun(self.client, run.info.run_id), logged)
+        retry_locked(self.client.set_terminated, run.info.run_id, "FINISHED")
 
 
 class DeferredRun:

@@ -15,7 +15,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from topgrasp import io, methods, model_file, tracking
+from topgrasp import io, methods, model_file, tracking, tuning
 from topgrasp.evaluate import choose_threshold, object_folds, top1_accuracy
 
 
@@ -94,18 +94,29 @@ def train_and_score(method, group, standoff, seed, train: Split, test: Split, tr
     if len(train) == 0 or len(test) == 0 or not (train.y > 0).any():
         empty = pd.DataFrame(columns=SCORE_COLUMNS)
         return {**result, "tau": float("nan"), "cv_top1": float("nan"), "model": None,
+                "candidates": [], "training": training,
                 "history": {}, "scores": empty}
     start = time.perf_counter()
-    train_scores, fold = out_of_fold_scores(method, train, training, seed, device)
-    tau = choose_threshold(train_scores, train.set_id, train.y)
-    model, score, history = fit(method, train, training, seed, device, log=tracking.log_step)
+    trials = []  # one per candidate of training.tune (one without a grid)
+    for override in tuning.candidates(method, (training.get("tune") or {}).get(method.name)):
+        settings = tuning.apply(training, override)
+        oof, oof_fold = out_of_fold_scores(method, train, settings, seed, device)
+        oof_tau = choose_threshold(oof, train.set_id, train.y)
+        trials.append({"candidate": tuning.label(override), "settings": settings,
+                       "scores": oof, "fold": oof_fold, "tau": oof_tau,
+                       "cv_top1": top1_accuracy(oof, train.set_id, train.y, oof_tau)})
+    best = max(trials, key=lambda trial: trial["cv_top1"])  # ties: the earlier candidate
+    chosen, train_scores, fold, tau = best["settings"], best["scores"], best["fold"], best["tau"]
+    if len(trials) > 1:
+        result["tuned"] = best["candidate"]
+    model, score, history = fit(method, train, chosen, seed, device, log=tracking.log_step)
     scores = pd.concat([kept_scores(train, "train", train_scores, fold),
                         kept_scores(test, "test", score(np.asarray(test.x)), -1)],
                        ignore_index=True).assign(**keys)[SCORE_COLUMNS]
-    return {**result, "tau": tau, "cv_top1": top1_accuracy(train_scores, train.set_id,
-                                                           train.y, tau),
+    tried = [{key: t[key] for key in ("candidate", "cv_top1", "tau")} for t in trials]
+    return {**result, "tau": tau, "cv_top1": best["cv_top1"],
             "seconds": time.perf_counter() - start, "model": model, "history": history,
-            "scores": scores}
+            "scores": scores, "candidates": tried if len(trials) > 1 else [], "training": chosen}
 
 
 def add_arguments(parser) -> None:
@@ -129,13 +140,13 @@ def add_arguments(parser) -> None:
 DATA_SETTINGS = ("camera", "views", "grasps", "templates", "sets")
 
 
-def model_info(result: dict, config: dict, method) -> dict:
+def model_info(result: dict, config: dict, training: dict, method) -> dict:
     """What a model file says about its model (topgrasp.model_file): the job, τ, and the
-    settings of its data and of its method."""
+    settings of its data and of its method (`training`: as trained, tuned or not)."""
     keys = ("method", "group", "standoff", "seed", "tau", "template_shape")
     return {**{key: result[key] for key in keys},
             "settings": {**{key: config[key] for key in DATA_SETTINGS},
-                         **{key: config["training"][key] for key in method.config}}}
+                         **{key: training[key] for key in method.config}}}
 
 
 def run(args) -> tracking.Logged:
@@ -147,9 +158,10 @@ def run(args) -> tracking.Logged:
                     (args.test_templates, args.test_index)))
     result = train_and_score(method, args.group, args.standoff, args.seed, train, test,
                              training, training["device"])
-    model, history = result.pop("model"), result.pop("history")
+    model, history, tried = result.pop("model"), result.pop("history"), result.pop("candidates")
+    chosen = result.pop("training")  # the configured settings, or the tuned ones
     io.write_parquet(args.scores, result.pop("scores"))
-    model_file.save(model, args.model, model_info(result, args.config, method))
+    model_file.save(model, args.model, model_info(result, args.config, chosen, method))
     io.write_npz(args.history, **{k: np.asarray(v) for k, v in history.items()})
     io.write_json(args.metrics, result)
     print(json.dumps(result, indent=2))
@@ -160,4 +172,7 @@ def run(args) -> tracking.Logged:
         params={**keys, "device": training["device"],
                 "settings": json.dumps(args.config["training"], sort_keys=True)},
         metrics={k: v for k, v in result.items() if k not in keys},  # those are params
-        artifacts=[args.metrics], model=None if model is None else (method.kind, model, example))
+        artifacts=[args.metrics], model=None if model is None else (method.kind, model, example),
+        children=[(f"candidate {t['candidate']}", tracking.Logged(
+            params={"candidate": t["candidate"]},
+            metrics={"cv_top1": t["cv_top1"], "tau": t["tau"]})) for t in tried])

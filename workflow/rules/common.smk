@@ -63,11 +63,13 @@ def method_config(method):
     that method's jobs (and the tables)."""
     training = config["training"]
     keys = ["device", "threads", "cv_folds", *REGISTRY[method].config]
+    own = {k: training[k] for k in keys}
+    grid = (training["tune"] or {}).get(method)
+    if grid:  # its tuning grid, if it has one (training.tune)
+        own["tune"] = {method: grid}
     # The data's settings go into the model file, for topgrasp predict.
     data = {key: config[key] for key in DATA_SETTINGS}
-    return json.dumps(
-        {"seed": config["seed"], **data, "training": {k: training[k] for k in keys}}, sort_keys=True
-    )
+    return json.dumps({"seed": config["seed"], **data, "training": own}, sort_keys=True)
 
 
 TRAINING_JOBS = "{method}/{group}_standoff{standoff}_seed{seed}"

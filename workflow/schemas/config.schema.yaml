@@ -261,6 +261,17 @@ properties:
         minItems: 1
         default: null
         description: The methods to train; null is every installed method (topgrasp.methods, plug-ins included).
+      tune:
+        type: [object, "null"]
+        default: null
+        description: "Equal tuning: per method, a grid {config block: {key: [values]}}; each candidate is scored by cross-validated top-1 on the training objects, the best trains the final model (docs/learning.md). null: no tuning."
+        additionalProperties:
+          type: object
+          description: "A method's grid: its config blocks, each with keys and the values to try."
+          additionalProperties:
+            type: object
+            description: One config block's keys and the values to try.
+            additionalProperties: {type: array, minItems: 1, description: The values to try.}
       seeds:
         type: array
         items: {type: integer, minimum: 0, description: A training seed.}

@@ -17,7 +17,8 @@ DATA_FILES = ["results/catalog.csv", "results/grasps/*.parquet", "results/robust
 def snakemake(workdir, *args, configfile=ROOT / "config" / "smoke.yaml", check=True):
     # --configfile takes several files: it goes last, or it would swallow the target.
     command = [*SNAKEMAKE, "--directory", str(workdir), *args, "--configfile", str(configfile)]
-    result = subprocess.run(command, capture_output=True, text=True, timeout=900)
+    # Generous: a loaded machine runs the smoke DAG (48 training jobs) several times slower.
+    result = subprocess.run(command, capture_output=True, text=True, timeout=2400)
     if check and result.returncode != 0:
         raise AssertionError(f"snakemake failed:\n{result.stdout[-3000:]}\n{result.stderr[-3000:]}")
     return result

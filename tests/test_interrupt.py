@@ -44,7 +44,7 @@ def interrupted_then_finished(workdir, sig):
         assert refused.returncode != 0 and ("--unlock" in said or "--rerun-incomplete" in said)
         subprocess.run([*again, "--unlock"], check=True, capture_output=True, timeout=300)
         again = [*again, "--rerun-incomplete"]
-    finished = subprocess.run(again, capture_output=True, text=True, timeout=900)
+    finished = subprocess.run(again, capture_output=True, text=True, timeout=2400)
     assert finished.returncode == 0, finished.stderr[-3000:]
     return workdir
 

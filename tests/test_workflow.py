@@ -12,6 +12,8 @@ import pytest
 import yaml
 from helpers import DATA_FILES, ROOT, snakemake, write_config
 
+from topgrasp import methods
+
 
 @pytest.mark.parametrize(
     ("overrides", "named"),
@@ -55,7 +57,8 @@ def test_rulegraph_picture_is_in_step_with_the_workflow(tmp_path):
 
 PER_OBJECT_RULES = ("preprocess", "render", "grasps", "simulate", "templates")
 REPRODUCED = [*DATA_FILES, "results/table5.csv", "results/table5_standoff1.csv",
-              "results/evaluation/summary.csv", "results/metrics_table.csv"]
+              "results/evaluation/summary.csv", "results/metrics_table.csv",
+              "results/methods_table.csv"]
 
 
 @pytest.mark.slow
@@ -111,7 +114,8 @@ def test_smoke_run_logs_exactly_one_child_run_per_job(smoke_runs):
     sets = by_name["sets"]
     assert "bottles/train/data_ratio" in sets.data.metrics
     assert [a.path for a in client.list_artifacts(sets.info.run_id)] == ["stats.csv"]
-    assert len(jobs) == 12 and jobs["train"] == 3 * 4 * 2  # rules; methods x groups x stand-offs
+    # rules; methods x groups x stand-offs
+    assert len(jobs) == 12 and jobs["train"] == len(methods.registry()) * 4 * 2
     evaluate = by_name["evaluate"].data.metrics
     assert {"top1/ranking/small/standoff0", "top1/ranking/small/standoff0/low",
             "precision_at_5/forest/large/standoff1/high"} <= set(evaluate)
@@ -146,8 +150,12 @@ def test_smoke_run_writes_training_arrays_and_statistics(smoke_runs):
 def test_smoke_run_writes_table5_metrics_and_figures(smoke_runs):
     results = smoke_runs[0] / "results"
     for name in ("table5.csv", "table5.md", "table5.png", "table5_standoff1.md", "fig6.png",
-                 "table5_intervals.png", "metrics_table.csv", "metrics_table.md"):
+                 "table5_intervals.png", "metrics_table.csv", "metrics_table.md",
+                 "methods_table.csv", "methods_table.md"):
         assert (results / name).stat().st_size > 0, name
+    wide = pd.read_csv(results / "methods_table.csv", index_col=0)
+    assert list(wide.index) == [m.label for m in methods.registry().values()] + [
+        "always negative"]
     table = pd.read_csv(results / "table5.csv", index_col=0)
     assert list(table.index) == ["data ratio", "Forest", "CNN", "OURS", "OURS − best baseline",
                                  "always negative", "sets with a positive"]
@@ -207,13 +215,17 @@ def test_label_threshold_reruns_binarize_onward_never_the_simulation(smoke_runs)
 
 
 @pytest.mark.slow
-def test_ranking_learning_rate_reruns_only_ranking_training_and_the_tables(smoke_runs):
+def test_ranking_learning_rate_reruns_only_its_methods_training_and_the_tables(smoke_runs):
     config = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
     training = config["training"]
     training["ranking"] = {**training.get("ranking", {}), "lr": 0.005}
     rerun = jobs_to_run(smoke_runs[0], training=training)
-    # groups x stand-offs
-    assert rerun == Counter({"train": 4 * 2, "evaluate": 1, "report": 1, "all": 1})
+    # The methods that read the ranking block (ranking, and topn, which shares its settings),
+    # times groups x stand-offs.
+    readers = [m for m in methods.registry().values() if "ranking" in m.config]
+    assert [m.name for m in readers] == ["ranking", "topn"]
+    assert rerun == Counter({"train": len(readers) * 4 * 2, "evaluate": 1, "report": 1,
+                             "all": 1})
 
 
 @pytest.mark.slow
@@ -234,6 +246,7 @@ def test_number_of_views_reruns_rendering_onward_not_meshes_or_simulation(smoke_
 def test_same_config_and_seed_give_byte_identical_data_and_table5(smoke_runs):
     first, second = smoke_runs
     files = sorted(p.relative_to(first) for pattern in REPRODUCED for p in first.glob(pattern))
-    assert len(files) == 1 + 2 * 8 + 2 + 2  # catalog, grasps and labels, Table 5s, evaluation
+    # catalog, grasps and robustness, the Table 5s, evaluation, metrics and methods tables
+    assert len(files) == 1 + 2 * 8 + 2 + 3
     for relative in files:
         assert (first / relative).read_bytes() == (second / relative).read_bytes(), relative

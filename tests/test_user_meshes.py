@@ -58,7 +58,7 @@ def test_good_meshes_go_through_every_stage(user_run):
     assert ok.loc["ring", "group"] == "large"
     assert (ok["source"] == "mesh_dir").all() and (ok["scale"] == 1.0).all()
     for name in ok.index:
-        labels = pd.read_parquet(user_run / "labels" / f"{name}.parquet")
+        labels = pd.read_parquet(user_run / "robustness" / f"{name}.parquet")
         assert len(labels) > 0 and labels["trials"].gt(0).all()
         assert len(pd.read_parquet(user_run / "templates" / f"{name}.parquet")) > 0
     assert (user_run / "table5.md").exists()
@@ -76,7 +76,7 @@ def test_bad_meshes_are_rejected_with_reasons_and_empty_outputs(user_run):
     assert "flat" in reasons["sheet"]
     assert "triangle soup" in reasons["soup"]
     for name in names:
-        assert len(pd.read_parquet(user_run / "labels" / f"{name}.parquet")) == 0
+        assert len(pd.read_parquet(user_run / "robustness" / f"{name}.parquet")) == 0
         assert len(np.load(user_run / "views" / f"{name}.npz")["depth"]) == 0
 
 
@@ -89,7 +89,7 @@ def test_fixable_meshes_are_repaired_and_say_how(user_run):
     assert millimetres["status"] == "ok" and millimetres["max_extent"] == pytest.approx(0.05)
     assert millimetres["group"] == "small" and "read as millimetres" in millimetres["repairs"]
     for name in ("dense", "millimetres"):
-        assert len(pd.read_parquet(user_run / "labels" / f"{name}.parquet")) > 0
+        assert len(pd.read_parquet(user_run / "robustness" / f"{name}.parquet")) > 0
 
 
 @pytest.mark.slow

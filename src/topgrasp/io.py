@@ -6,6 +6,7 @@ pay its half second of start-up."""
 
 from __future__ import annotations
 
+import glob
 import json
 import os
 import tempfile
@@ -25,9 +26,16 @@ os.umask(_UMASK)
 
 @contextmanager
 def atomic_path(path: str | os.PathLike):
-    """Yield a temporary path beside `path`; rename it onto `path` when the block succeeds."""
+    """Yield a temporary path beside `path`; rename it onto `path` when the block succeeds.
+
+    Temporary files of an earlier write of `path` that was killed (SIGKILL, power loss: no
+    `finally` ran) are removed first: one job writes a given output, so they are stale."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    # mkstemp's names: prefix, 8 random characters, suffix.
+    for stale in path.parent.glob(glob.escape(f".{path.name}.") + "?" * 8
+                                  + glob.escape(path.suffix)):
+        stale.unlink(missing_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
     os.close(fd)
     os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes files private; outputs are for everyone

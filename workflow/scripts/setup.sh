@@ -4,13 +4,17 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
-# open3d links against libusb-1.0, which a fresh Debian machine lacks.
-if ! ldconfig -p | grep -q 'libusb-1.0.so.0'; then
+# open3d links against libusb-1.0, which a fresh Debian machine lacks; LightGBM against
+# OpenMP's libgomp, which most have.
+missing=()
+ldconfig -p | grep -q 'libusb-1.0.so.0' || missing+=(libusb-1.0-0)
+ldconfig -p | grep -q 'libgomp.so.1' || missing+=(libgomp1)
+if [ ${#missing[@]} -gt 0 ]; then
     if [ "$(id -u)" = 0 ]; then
         apt-get update -qq
-        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libusb-1.0-0
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}"
     else
-        echo "topgrasp needs the system library libusb-1.0 (Debian: apt-get install libusb-1.0-0)" >&2
+        echo "topgrasp needs the system libraries ${missing[*]} (Debian: apt-get install ${missing[*]})" >&2
         exit 1
     fi
 fi

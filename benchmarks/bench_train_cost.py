@@ -64,19 +64,19 @@ def job(argv: list, out: Path) -> None:
     start = time.process_time()
     import torch
 
-    from topgrasp import cli, evaluate, model_file, models, ranking, tracking, train
+    from topgrasp import cli, evaluate, model_file, models, ranking, tracking, train, training
     from topgrasp.config import load_config_file
 
     imports = time.process_time() - start
     timers = Timers()
     for owner, name, label in [
         (train.Split, "__init__", "data"), (train.Split, "subset", "data"),
-        (ranking, "_batch", "data"),
+        (training, "batch", "data"),
         (models.GraspCNN, "forward", "forward"), (torch.Tensor, "backward", "backward"),
         (torch.optim.Adam, "step", "optimizer"),
         (ranking.TopRankSampler, "sample", "sampler"),
-        (ranking.TopRankSampler, "update", "sampler"), (ranking, "eq7_loss", "sampler"),
-        (ranking, "predict", "scoring"), (train, "choose_threshold", "scoring"),
+        (ranking.TopRankSampler, "update", "sampler"), (training, "eq7_loss", "sampler"),
+        (models, "predict", "scoring"), (train, "choose_threshold", "scoring"),
         (train, "top1_accuracy", "scoring"), (evaluate, "object_folds", "scoring"),
         (model_file, "save", "model file"),
         (tracking, "log_model", "MLflow"), (tracking.JobRun, "metrics", "MLflow"),
@@ -95,11 +95,11 @@ def job(argv: list, out: Path) -> None:
 
 def method_config(config: dict, method: str) -> str:
     """The train rule's --config for `method` (workflow/rules/common.smk, method_config)."""
+    from topgrasp import methods
     from topgrasp.train import DATA_SETTINGS
 
     training = config["training"]
-    own = {"forest": ["forest"], "cnn": ["cnn", "classifier"], "ranking": ["cnn", "ranking"]}
-    keys = ["device", "threads", "cv_folds", *own[method]]
+    keys = ["device", "threads", "cv_folds", *methods.get(method).config]
     return json.dumps({"seed": config["seed"], **{k: config[k] for k in DATA_SETTINGS},
                        "training": {k: training[k] for k in keys}}, sort_keys=True)
 

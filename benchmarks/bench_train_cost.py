@@ -22,6 +22,7 @@ time agree), so that other work on the machine does not enter the figures.
 """
 
 import argparse
+import functools
 import json
 import subprocess
 import sys
@@ -44,6 +45,9 @@ class Timers:
     def wrap(self, owner, name: str, label: str) -> None:
         real = getattr(owner, name)
 
+        # wraps: the signature stays visible (torch.export, which MLflow's model logging runs
+        # on the CNN's forward, refuses a bare *args wrapper).
+        @functools.wraps(real)
         def timed(*args, **kwargs):
             start = time.process_time()
             self.stack.append(0.0)

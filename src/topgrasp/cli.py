@@ -58,16 +58,15 @@ def run_stage(module, args) -> None:
     from topgrasp.catalog import rejected_reason
 
     reason = rejected_reason(args.object_meta) if getattr(args, "object_meta", None) else None
+    if reason:
+        print(f"object rejected in preprocessing ({reason}): writing empty outputs")
+    stage = module.write_empty if reason else module.run
     if args.rule is None:  # run by hand: nothing to log
-        module.write_empty(args) if reason else module.run(args)
+        stage(args)
         return
     with tracking.job_run(args.rule, args.wildcards, args.config,
                           deferred=args.rule not in LIVE_RULES) as job:
-        if reason:
-            print(f"object rejected in preprocessing ({reason}): writing empty outputs")
-            logged = module.write_empty(args)
-        else:
-            logged = module.run(args)
+        logged = stage(args)
         if job and logged:
             tracking.log(job, logged)
 

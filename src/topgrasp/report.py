@@ -31,6 +31,12 @@ def label(method: str) -> str:
 
 
 ROWS = {method: label(method) for method in (*BASELINES, OURS)}  # Table 5's methods
+
+
+def in_registry_order(trained) -> list[str]:
+    """The methods `trained`, installed ones in registry order, any others after them."""
+    present = [m for m in methods.registry() if m in set(trained)]
+    return present + sorted(set(trained) - set(present))
 METRIC_COLUMNS = {"top1": "top-1", "top1_with_positive": "top-1, sets with a positive",
                   "top_p": "mean p of the pick"}
 
@@ -99,11 +105,9 @@ def methods_table(summary: pd.DataFrame, standoff: int) -> pd.DataFrame:
     """Table 5 widened to every trained method: top-1 [interval] per method and group, then
     always negative; a method's rows in registry order (methods no longer installed last)."""
     found = lookup(summary)
-    trained = set(summary.loc[summary["standoff"] == standoff, "method"])
-    present = [m for m in methods.registry() if m in trained]
-    present += sorted(trained - set(present))
+    trained = summary.loc[summary["standoff"] == standoff, "method"]
     table = {label(m): {g: cell(found, (g, standoff, m, "top1")) for g in GROUPS}
-             for m in present}
+             for m in in_registry_order(trained)}
     table["always negative"] = {g: data_rows(found, g, standoff)[0] for g in GROUPS}
     frame = pd.DataFrame(table).T.reindex(columns=list(GROUPS))
     frame.columns = [g.capitalize() for g in GROUPS]
@@ -116,8 +120,7 @@ def metrics_table(summary: pd.DataFrame, max_k: int) -> pd.DataFrame:
     random pick (mean p of each set) as the bounds of mean p."""
     found = lookup(summary)
     columns = {**METRIC_COLUMNS, **{f"precision_at_{k}": f"P@{k}" for k in range(1, max_k + 1)}}
-    present = [m for m in methods.registry() if m in set(summary["method"])]
-    present += sorted(set(summary["method"]) - set(present))
+    present = in_registry_order(summary["method"])
     rows = []
     for standoff in sorted(set(summary["standoff"])):
         for group in GROUPS:

@@ -50,8 +50,17 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", required=True, help="robustness parquet")
 
 
-def run(args, grasps: pd.DataFrame | None = None) -> Logged:
-    grasps = pd.read_parquet(args.grasps) if grasps is None else grasps
+def run(args) -> Logged:
+    return _simulate(args, pd.read_parquet(args.grasps))
+
+
+def write_empty(args) -> Logged:
+    """No grasp, so no trial: the simulator (and the URDF a rejected object lacks) is never
+    touched."""
+    return _simulate(args, pd.read_parquet(args.grasps).iloc[:0])
+
+
+def _simulate(args, grasps: pd.DataFrame) -> Logged:
     labels = simulate_grasps(args.urdf, grasps, args.config,
                              np.random.default_rng(args.seed), args.object)
     io.write_parquet(args.out, labels)
@@ -59,12 +68,6 @@ def run(args, grasps: pd.DataFrame | None = None) -> Logged:
           f"trials of {int(labels['trials'].sum())}, mean p {labels['p'].mean():.3f}")
     return Logged(metrics={"grasps": len(labels), "mean_p": labels["p"].mean(),
                            **{key: labels[key].sum() for key in ("trials", *OUTCOMES)}})
-
-
-def write_empty(args) -> Logged:
-    """No grasp, so no trial: the simulator (and the URDF a rejected object lacks) is never
-    touched."""
-    return run(args, pd.read_parquet(args.grasps).iloc[:0])
 
 
 def perturbations(n_grasps: int, config: dict, rng: np.random.Generator):

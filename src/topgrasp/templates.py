@@ -171,8 +171,15 @@ def object_templates(name, views, grasps: pd.DataFrame, settings):
     return np.concatenate(arrays), index[INDEX_COLUMNS]
 
 
-def run(args, grasps: pd.DataFrame | None = None) -> Logged:
-    grasps = pd.read_parquet(args.grasps) if grasps is None else grasps
+def run(args) -> Logged:
+    return _extract(args, pd.read_parquet(args.grasps))
+
+
+def write_empty(args) -> Logged:
+    return _extract(args, pd.read_parquet(args.grasps).iloc[:0])
+
+
+def _extract(args, grasps: pd.DataFrame) -> Logged:
     with np.load(args.views) as data:
         views = {key: data[key] for key in data.files}
     templates, index = object_templates(args.object, views, grasps, args.config["templates"])
@@ -184,7 +191,3 @@ def run(args, grasps: pd.DataFrame | None = None) -> Logged:
     print(f"{len(templates)} templates from {index['view'].nunique()} views")
     return Logged(metrics={"templates": len(templates), "views": index["view"].nunique()},
                   artifacts=[args.figure])
-
-
-def write_empty(args) -> Logged:
-    return run(args, pd.read_parquet(args.grasps).iloc[:0])

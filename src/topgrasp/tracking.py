@@ -31,7 +31,8 @@ SPOOL_ENV = "TOPGRASP_RUN_SPOOL"
 @dataclass
 class Logged:
     """What a stage's `run()` gives its job's MLflow run: params, metrics, artifact paths, a
-    trained model with one example input, and metrics for the invocation's parent run."""
+    trained model with one example input, metrics for the invocation's parent run, and
+    nested runs (e.g. tuning candidates)."""
 
     params: dict = field(default_factory=dict)
     metrics: dict = field(default_factory=dict)

@@ -66,12 +66,13 @@ def train_classifier(model: torch.nn.Module, x, y, steps: int, batch_size: int =
     seeded permutation of all hypotheses per epoch), Adam. Returns {"loss": [per step]}."""
     rng = np.random.default_rng(seed)
     target = torch.as_tensor((np.asarray(y) + 1) / 2, dtype=torch.float32)
-    n, queue = len(target), [np.array([], dtype=np.int64)]
+    n, queue = len(target), np.array([], dtype=np.int64)
 
     def step(k, device):
-        if len(queue[0]) < min(batch_size, n):
-            queue[0] = np.concatenate([queue[0], rng.permutation(n)])
-        idx, queue[0] = np.sort(queue[0][:batch_size]), queue[0][batch_size:]
+        nonlocal queue
+        if len(queue) < min(batch_size, n):
+            queue = np.concatenate([queue, rng.permutation(n)])
+        idx, queue = np.sort(queue[:batch_size]), queue[batch_size:]
         logits = model(batch(x, idx, device))
         loss = nnf.binary_cross_entropy_with_logits(logits, target[idx].to(device))
         loss.backward()

@@ -91,7 +91,6 @@ def load(payload: bytes, info: dict) -> ProbeForest:
 def log_model(model: ProbeForest, example) -> None:
     """scikit-learn's forest as an MLflow model (skops), its probe cells as an artifact.
     Requirements are given, not inferred, so logging stays fast and offline."""
-    import mlflow
     import mlflow.sklearn
     import sklearn
 
@@ -100,7 +99,16 @@ def log_model(model: ProbeForest, example) -> None:
     retry_locked(mlflow.sklearn.log_model, model.forest, name="model",
                  serialization_format="skops", skops_trusted_types=TRUSTED_TYPES,
                  pip_requirements=[f"scikit-learn=={sklearn.__version__}"])
-    retry_locked(mlflow.log_dict, {"cells": model.cells.tolist()}, "probe_cells.json")
+    log_probe_cells(model.cells)
+
+
+def log_probe_cells(cells: np.ndarray) -> None:
+    """A probe model's cells beside its MLflow model, which cannot hold them."""
+    import mlflow
+
+    from topgrasp.tracking import retry_locked
+
+    retry_locked(mlflow.log_dict, {"cells": cells.tolist()}, "probe_cells.json")
 
 
 KIND = ModelKind("forest", save, load, lambda model, x, device: model.score(x), log_model)

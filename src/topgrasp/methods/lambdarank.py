@@ -11,7 +11,7 @@ import json
 import numpy as np
 
 from topgrasp.methods import Method, ModelKind
-from topgrasp.methods.forest import probe_cells, probe_features
+from topgrasp.methods.forest import log_probe_cells, probe_cells, probe_features
 
 
 class ProbeRanker:
@@ -68,14 +68,13 @@ def log_model(model: ProbeRanker, example) -> None:
     """LightGBM's booster as an MLflow model, its probe cells as an artifact; requirements
     given, not inferred."""
     import lightgbm
-    import mlflow
     import mlflow.lightgbm
 
     from topgrasp.tracking import retry_locked
 
     retry_locked(mlflow.lightgbm.log_model, model.booster, name="model",
                  pip_requirements=[f"lightgbm=={lightgbm.__version__}"])
-    retry_locked(mlflow.log_dict, {"cells": model.cells.tolist()}, "probe_cells.json")
+    log_probe_cells(model.cells)
 
 
 KIND = ModelKind("lightgbm", save, load, lambda model, x, device: model.score(x), log_model)

@@ -41,6 +41,7 @@ include: "workflow/rules/templates.smk"
 include: "workflow/rules/dataset.smk"
 include: "workflow/rules/train.smk"
 include: "workflow/rules/evaluate.smk"
+include: "workflow/rules/execute.smk"
 include: "workflow/rules/report.smk"
 
 

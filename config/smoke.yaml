@@ -19,3 +19,5 @@ training:
   listnet: {steps: 30}
   lambdarank: {rounds: 10}
   forest: {trees: 10}
+execution:
+  trials: 3

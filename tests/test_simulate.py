@@ -8,6 +8,7 @@ import pandas as pd
 import pybullet as p
 import pytest
 import trimesh
+from helpers import BOX, box_inertia, grasp_table, top_face_grasps, write_urdf
 
 from topgrasp import cli, io
 from topgrasp.config import load_config
@@ -20,7 +21,6 @@ from topgrasp.simulate import (
     simulate_grasps,
 )
 
-BOX = (0.04, 0.12, 0.12)
 CONFIG = load_config({"simulation": {"trials": 5}})
 
 
@@ -31,28 +31,6 @@ def rng(seed=3):
 def cfg(**sections):
     """The validated config with some stage settings changed, e.g. cfg(simulation={...})."""
     return load_config(sections)
-
-URDF = """<?xml version="1.0"?>
-<robot name="{name}"><link name="object">
-  <contact><lateral_friction value="{friction}"/></contact>
-  <inertial><origin xyz="0 0 0"/><mass value="{mass}"/>
-    <inertia ixx="{i[0]:.6g}" ixy="0" ixz="0" iyy="{i[1]:.6g}" iyz="0" izz="{i[2]:.6g}"/>
-  </inertial>
-  <collision><geometry>{geometry}</geometry></collision>
-</link></robot>
-"""
-
-
-def write_urdf(path, geometry, mass, inertia, friction=0.8):
-    path.write_text(URDF.format(name=path.stem, geometry=geometry, mass=mass, i=inertia,
-                                friction=friction))
-    return path
-
-
-def box_inertia(mass, extents):
-    x, y, z = np.square(extents)
-    return mass / 12 * np.array([y + z, x + z, x + y])
-
 
 @pytest.fixture(scope="module")
 def box_urdf(tmp_path_factory):
@@ -75,29 +53,6 @@ def sphere_urdf(tmp_path_factory):
     folder = tmp_path_factory.mktemp("sphere")
     return write_urdf(folder / "sphere.urdf", '<sphere radius="0.05"/>', 0.3,
                       np.full(3, 0.4 * 0.3 * 0.05**2))
-
-
-def grasp_table(contacts, normals, rolls, standoffs) -> pd.DataFrame:
-    """Grasps-file rows (docs/data.md) for contact points, outward normals, rolls, stand-offs."""
-    contacts, normals = np.atleast_2d(contacts).astype(float), np.atleast_2d(normals)
-    n = len(contacts)
-    rolls, standoffs = np.broadcast_to(rolls, n), np.broadcast_to(standoffs, n)
-    pos = contacts + standoffs[:, None] * normals
-    quat = matrix_to_quaternion(hand_rotation(-normals, rolls))
-    columns = {"grasp_id": np.arange(n), "point_id": np.arange(n), "roll_id": np.zeros(n, int),
-               "standoff_id": (standoffs > 0).astype(int)}
-    for prefix, values, axes in [("contact", contacts, "xyz"), ("normal", normals, "xyz"),
-                                 ("pos", pos, "xyz"), ("quat", quat, "xyzw")]:
-        columns.update({f"{prefix}_{a}": values[:, i] for i, a in enumerate(axes)})
-    return pd.DataFrame({**columns, "roll": rolls, "standoff": standoffs})
-
-
-def top_face_grasps(roll, standoffs=(0.0, 0.02)) -> pd.DataFrame:
-    """Contact at the middle of the box's top 4 x 12 cm face (y = +0.06), approach -y.
-    Roll 0 puts the closing axis along world x (the 4 cm side), roll pi/2 along z (12 cm)."""
-    k = len(standoffs)
-    return grasp_table(np.tile([0.0, 0.06, 0.0], (k, 1)), np.tile([0.0, 1.0, 0.0], (k, 1)),
-                       roll, np.array(standoffs))
 
 
 def pose(grasps, row=0):

@@ -58,7 +58,8 @@ def test_rulegraph_picture_is_in_step_with_the_workflow(tmp_path):
 PER_OBJECT_RULES = ("preprocess", "render", "grasps", "simulate", "templates")
 REPRODUCED = [*DATA_FILES, "results/table5.csv", "results/table5_standoff1.csv",
               "results/evaluation/summary.csv", "results/metrics_table.csv",
-              "results/methods_table.csv"]
+              "results/methods_table.csv", "results/execution.csv",
+              "results/execution_table.csv"]
 
 
 @pytest.mark.slow
@@ -151,7 +152,8 @@ def test_smoke_run_writes_table5_metrics_and_figures(smoke_runs):
     results = smoke_runs[0] / "results"
     for name in ("table5.csv", "table5.md", "table5.png", "table5_standoff1.md", "fig6.png",
                  "table5_intervals.png", "metrics_table.csv", "metrics_table.md",
-                 "methods_table.csv", "methods_table.md"):
+                 "methods_table.csv", "methods_table.md", "execution.csv",
+                 "execution_table.csv", "execution_table.md", "execution_intervals.png"):
         assert (results / name).stat().st_size > 0, name
     wide = pd.read_csv(results / "methods_table.csv", index_col=0)
     assert list(wide.index) == [m.label for m in methods.registry().values()] + [
@@ -211,7 +213,8 @@ def jobs_to_run(workdir, **overrides) -> Counter:
 def test_label_threshold_reruns_binarize_onward_never_the_simulation(smoke_runs):
     assert jobs_to_run(smoke_runs[0]) == Counter()
     rerun = jobs_to_run(smoke_runs[0], labels={"threshold": 0.5})
-    assert set(rerun) == {"binarize", "split", "sets", "train", "evaluate", "report", "all"}
+    assert set(rerun) == {"binarize", "split", "sets", "train", "evaluate", "execute",
+                          "execute_references", "report", "all"}
 
 
 @pytest.mark.slow
@@ -224,8 +227,9 @@ def test_ranking_learning_rate_reruns_only_its_methods_training_and_the_tables(s
     # times groups x stand-offs.
     readers = [m for m in methods.registry().values() if "ranking" in m.config]
     assert [m.name for m in readers] == ["ranking", "topn"]
-    assert rerun == Counter({"train": len(readers) * 4 * 2, "evaluate": 1, "report": 1,
-                             "all": 1})
+    # Their executions rerun too, never another method's.
+    assert rerun == Counter({"train": len(readers) * 4 * 2, "execute": len(readers) * 4 * 2,
+                             "evaluate": 1, "report": 1, "all": 1})
 
 
 @pytest.mark.slow
@@ -236,9 +240,47 @@ def test_an_evaluation_setting_reruns_evaluate_and_report_never_training(smoke_r
 
 
 @pytest.mark.slow
+def test_execution_trials_rerun_execute_and_report_never_training(smoke_runs):
+    rerun = jobs_to_run(smoke_runs[0], execution={"trials": 4})
+    jobs = len(methods.registry()) * 4 * 2
+    assert rerun == Counter({"execute": jobs, "execute_references": 4 * 2, "report": 1,
+                             "all": 1})
+
+
+@pytest.mark.slow
+def test_smoke_run_executes_every_pick_and_the_oracle_is_never_beaten(smoke_runs):
+    results = smoke_runs[0] / "results"
+    executed = pd.read_csv(results / "execution.csv")
+    sets = pd.read_parquet(results / "evaluation" / "sets.parquet")
+    test = sets[sets["split"] == "test"]
+    trials = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())["execution"]["trials"]
+    picks = executed[~executed["method"].isin(["oracle", "random"])]
+    merged = picks.merge(test, on=["method", "group", "standoff", "seed", "set"])
+    assert len(merged) == len(picks) == len(test)  # every test set of every job, once
+    assert (merged["grasp_id"] == merged["top_grasp"]).all()
+    assert (executed["trials"] == trials).all()
+    outcomes = ["collision", "no_contact", "slipped", "success", "invalid"]
+    assert (executed[outcomes].sum(axis=1) == trials).all()
+    # The oracle (best label) against each method on the same sets. Its margin is trial noise
+    # (each rate a mean of sets x trials Bernoulli draws) plus the labels' own noise, bounded
+    # at three standard errors of a difference of two rates near 1/2.
+    rates = executed.groupby(["group", "standoff", "method"])["success_rate"].agg(["mean", "size"])
+    for (group, standoff), part in rates.groupby(level=[0, 1]):
+        part = part.droplevel([0, 1])
+        oracle = part.loc["oracle"]
+        for method, row in part.drop(["oracle", "random"]).iterrows():
+            bound = 3 * np.sqrt(2 * 0.25 / (trials * row["size"]))
+            assert oracle["mean"] >= row["mean"] - bound, (group, standoff, method)
+    table = pd.read_csv(results / "execution_table.csv", index_col=0)
+    assert {"oracle (best label)", "random pick", "OURS, confident picks"} <= set(table.index)
+    assert "Kendall" in (results / "execution_table.md").read_text()
+
+
+@pytest.mark.slow
 def test_number_of_views_reruns_rendering_onward_not_meshes_or_simulation(smoke_runs):
     rerun = jobs_to_run(smoke_runs[0], views={"count": 4})
-    assert set(rerun) == {"render", "templates", "sets", "train", "evaluate", "report", "all"}
+    assert set(rerun) == {"render", "templates", "sets", "train", "evaluate", "execute",
+                          "execute_references", "report", "all"}
     assert rerun["render"] == 8
 
 
@@ -246,7 +288,8 @@ def test_number_of_views_reruns_rendering_onward_not_meshes_or_simulation(smoke_
 def test_same_config_and_seed_give_byte_identical_data_and_table5(smoke_runs):
     first, second = smoke_runs
     files = sorted(p.relative_to(first) for pattern in REPRODUCED for p in first.glob(pattern))
-    # catalog, grasps and robustness, the Table 5s, evaluation, metrics and methods tables
-    assert len(files) == 1 + 2 * 8 + 2 + 3
+    # catalog, grasps and robustness, the Table 5s, evaluation, metrics and methods tables,
+    # executed picks and their table
+    assert len(files) == 1 + 2 * 8 + 2 + 3 + 2
     for relative in files:
         assert (first / relative).read_bytes() == (second / relative).read_bytes(), relative

@@ -26,6 +26,7 @@ STAGES = {
     "dataset": "dataset",
     "train": "train",
     "evaluate": "evaluate",
+    "execute": "execute",
     "report": "report",
     "predict": "predict",
 }

@@ -139,16 +139,16 @@ def metric_names(max_k: int) -> list[str]:
     return [*SET_METRICS, *(f"precision_at_{k}" for k in range(1, max_k + 1))]
 
 
-def summarize(sets: pd.DataFrame, settings: dict, seed: int):
-    """Per (group, stand-off, method, metric) on the test sets: the mean over seeds and its
-    bootstrap interval over test objects; and per (group, stand-off) OURS − best baseline
-    in top-1 with a paired interval (the same resampled objects for every method)."""
-    names, summary, differences = metric_names(settings["precision_at"]), [], []
-    test = sets[sets["split"] == "test"]
+def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed: int):
+    """Per (group, stand-off, method, metric) of per-set rows `test` (columns group, standoff,
+    method, seed, set, object and `names`): the mean over seeds and its bootstrap interval
+    over the group's objects, the same resampled objects for every method. Returns the rows
+    (SUMMARY_COLUMNS) and, per (group, stand-off), {(method, metric): (value, resampled)}."""
+    summary, samples_of = [], {}
     for (group, standoff), part in test.groupby(["group", "standoff"], sort=True):
         objects = np.sort(part["object"].unique())
         weights = intervals.object_weights(len(objects), settings["bootstrap"], seed)
-        samples = {}
+        samples = samples_of[group, standoff] = {}
         for method, mine in part.groupby("method", sort=True):
             for name in names:
                 point, resampled = intervals.seed_mean(mine, name, objects, weights)
@@ -158,6 +158,18 @@ def summarize(sets: pd.DataFrame, settings: dict, seed: int):
                                 "metric": name, "value": point, "low": low, "high": high,
                                 "seeds": mine["seed"].nunique(), "objects": len(objects),
                                 "sets": mine["set"].nunique()})
+    return pd.DataFrame(summary, columns=SUMMARY_COLUMNS), samples_of
+
+
+def summarize(sets: pd.DataFrame, settings: dict, seed: int):
+    """Per (group, stand-off, method, metric) on the test sets: the mean over seeds and its
+    bootstrap interval over test objects; and per (group, stand-off) OURS − best baseline
+    in top-1 with a paired interval (the same resampled objects for every method)."""
+    summary, samples_of = summarize_metrics(sets[sets["split"] == "test"],
+                                            metric_names(settings["precision_at"]),
+                                            settings, seed)
+    differences = []
+    for (group, standoff), samples in samples_of.items():
         baselines = [b for b in BASELINES if np.isfinite(samples.get((b, "top1"), (np.nan,))[0])]
         if (OURS, "top1") in samples and baselines:
             best = max(baselines, key=lambda b: samples[b, "top1"][0])
@@ -167,8 +179,7 @@ def summarize(sets: pd.DataFrame, settings: dict, seed: int):
                                 "baseline": best, "difference": ours[0] - base[0],
                                 "low": low, "high": high, "verdict": verdict(low, high)})
     columns = ["group", "standoff", "method", "baseline", "difference", "low", "high", "verdict"]
-    return (pd.DataFrame(summary, columns=SUMMARY_COLUMNS),
-            pd.DataFrame(differences, columns=columns))
+    return summary, pd.DataFrame(differences, columns=columns)
 
 
 def verdict(low: float, high: float) -> str:

@@ -12,8 +12,10 @@ passes the model's threshold τ (the prediction that it succeeds)."""
 import json
 import sys
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
+import pandas as pd
 
 from topgrasp import methods, model_file
 from topgrasp.geometry import look_at
@@ -76,35 +78,57 @@ def hypotheses(points, pose, settings: dict, contact_points: int | None = None):
     return table, view
 
 
-def top_grasp(model, info: dict, points: np.ndarray, pose: np.ndarray,
-              contact_points: int | None = None) -> dict:
-    """The best-scoring hypothesis of the cloud seen from `pose`, as a JSON-ready dict."""
-    settings = info["settings"]
+class Candidates(NamedTuple):
+    """The hypotheses of one cloud that pass the sets' angle limit: the grasps table of every
+    hypothesis, the templates (N,3,H,W) and their index rows (grasp_id_0, grasp_id_1, ...)."""
+
+    grasps: pd.DataFrame
+    templates: np.ndarray
+    index: pd.DataFrame
+
+    def pose(self, row: int, standoff: int) -> dict:
+        """The grasp of index row `row` at a stand-off, as predict prints it."""
+        grasp_id = int(self.index.loc[row, f"grasp_id_{standoff}"])
+        grasp = self.grasps.set_index("grasp_id").loc[grasp_id]
+
+        def xyz(prefix, axes="xyz"):
+            return [float(grasp[f"{prefix}_{axis}"]) for axis in axes]
+
+        return {"position": xyz("pos"), "quaternion_xyzw": xyz("quat", "xyzw"),
+                "contact": xyz("contact"), "normal": xyz("normal"),
+                "approach": [-v for v in xyz("normal")], "roll": float(grasp["roll"]),
+                "standoff": float(grasp["standoff"])}
+
+
+def candidates(settings: dict, points: np.ndarray, pose: np.ndarray,
+               contact_points: int | None = None) -> Candidates:
+    """The hypotheses of the cloud seen from `pose` with templates, made as in training with
+    a model file's data settings (`info["settings"]`)."""
     grasps, view = hypotheses(points, pose, settings, contact_points)
     templates, index = object_templates("cloud", view, grasps, settings["templates"])
     keep = index["angle"].to_numpy(float) <= np.deg2rad(settings["sets"]["max_angle_deg"])
     if not keep.any():
         raise ValueError("no grasp hypothesis of this cloud yields a template: is the cloud "
                          "one object, in metres, seen from the given viewpoint?")
-    templates, index = templates[keep], index[keep].reset_index(drop=True)
-    score = methods.get(info["method"]).kind.score(model, templates, "cpu")
+    return Candidates(grasps, templates[keep], index[keep].reset_index(drop=True))
+
+
+def choose(model, info: dict, found: Candidates) -> dict:
+    """The best-scoring of `found` by the model, as a JSON-ready dict."""
+    score = methods.get(info["method"]).kind.score(model, found.templates, "cpu")
     best = int(np.argmax(score))
-    grasp_id = int(index.loc[best, f"grasp_id_{info['standoff']}"])
-    row = grasps.set_index("grasp_id").loc[grasp_id]
-
-    def xyz(prefix, axes="xyz"):
-        return [float(row[f"{prefix}_{axis}"]) for axis in axes]
-
     return {
         "method": info["method"], "group": info["group"], "standoff": info["standoff"],
         "score": float(score[best]), "tau": info["tau"],
         "predicted_success": bool(score[best] >= info["tau"]),
-        "hypotheses": len(score),
-        "grasp": {"position": xyz("pos"), "quaternion_xyzw": xyz("quat", "xyzw"),
-                  "contact": xyz("contact"), "normal": xyz("normal"),
-                  "approach": [-v for v in xyz("normal")], "roll": float(row["roll"]),
-                  "standoff": float(row["standoff"])},
+        "hypotheses": len(score), "grasp": found.pose(best, info["standoff"]),
     }
+
+
+def top_grasp(model, info: dict, points: np.ndarray, pose: np.ndarray,
+              contact_points: int | None = None) -> dict:
+    """The best-scoring hypothesis of the cloud seen from `pose`, as a JSON-ready dict."""
+    return choose(model, info, candidates(info["settings"], points, pose, contact_points))
 
 
 def draw(path, points: np.ndarray, result: dict, eye) -> None:

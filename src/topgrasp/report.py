@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from topgrasp import io, methods  # noqa: E402
+from topgrasp.evaluate import summarize_metrics  # noqa: E402
 from topgrasp.methods import BASELINES, OURS  # noqa: E402
 from topgrasp.sources import GROUPS  # noqa: E402
 from topgrasp.tracking import Logged  # noqa: E402
@@ -31,6 +32,10 @@ def label(method: str) -> str:
 
 
 ROWS = {method: label(method) for method in (*BASELINES, OURS)}  # Table 5's methods
+REFERENCES = {"oracle": "oracle (best label)", "random": "random pick"}  # execute's
+# Per executed pick: its success rate; whether the method was confident (top score > τ); the
+# success rate where it was (NaN elsewhere, so that means leave those picks out).
+EXECUTION_METRICS = ("success_rate", "confident", "confident_success_rate")
 
 
 def in_registry_order(trained) -> list[str]:
@@ -136,6 +141,80 @@ def metrics_table(summary: pd.DataFrame, max_k: int) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def execution_summary(executions: pd.DataFrame, settings: dict, seed: int) -> pd.DataFrame:
+    """evaluate's summary rows (mean over seeds, interval over test objects) of the executed
+    picks' EXECUTION_METRICS, for every method and reference (whose seed is -1: they do not
+    depend on training)."""
+    rows = executions.assign(
+        confident=executions["predicted"],
+        confident_success_rate=executions["success_rate"].where(executions["predicted"] == 1))
+    return summarize_metrics(rows, list(EXECUTION_METRICS), settings, seed)[0]
+
+
+def execution_table(summary: pd.DataFrame, standoff: int) -> pd.DataFrame:
+    """Success rate of the executed pick [interval]: a row per trained method, then each
+    method on the picks it was confident in (top score > τ; their share in brackets), then
+    the oracle and random references; columns groups."""
+    found = lookup(summary)
+    trained = trained_methods(summary, standoff)
+
+    def confident(method, group):
+        share = found.get((group, standoff, method, "confident"))
+        text = cell(found, (group, standoff, method, "confident_success_rate"))
+        return text if text == "n/a" else f"{text} ({share.value:.0%})"
+
+    table = {label(m): {g: cell(found, (g, standoff, m, "success_rate")) for g in GROUPS}
+             for m in trained}
+    table.update({f"{label(m)}, confident picks": {g: confident(m, g) for g in GROUPS}
+                  for m in trained})
+    table.update({text: {g: cell(found, (g, standoff, ref, "success_rate")) for g in GROUPS}
+                  for ref, text in REFERENCES.items()})
+    frame = pd.DataFrame(table).T.reindex(columns=list(GROUPS))
+    frame.columns = [g.capitalize() for g in GROUPS]
+    return frame
+
+
+def trained_methods(summary: pd.DataFrame, standoff: int) -> list[str]:
+    """The methods of `summary` at a stand-off, in registry order, references left out."""
+    present = summary.loc[summary["standoff"] == standoff, "method"]
+    return [m for m in in_registry_order(present) if m not in REFERENCES]
+
+
+def kendall_tau(a, b) -> float:
+    """Kendall's τ-a of two score lists over the same items (NaN for fewer than 2)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    i, j = np.triu_indices(len(a), 1)
+    if len(i) == 0:
+        return float("nan")
+    return float(np.mean(np.sign(a[i] - a[j]) * np.sign(b[i] - b[j])))
+
+
+def rank_agreement(summary: pd.DataFrame, executed: pd.DataFrame, standoff: int):
+    """Per group: the methods ordered by label top-1 and by executed success (best first)
+    and Kendall's τ between the two orders (1 the same, −1 reversed)."""
+    methods, rows = trained_methods(executed, standoff), []
+
+    def values(table, group, metric):
+        chosen = table[(table["group"] == group) & (table["standoff"] == standoff)
+                       & (table["metric"] == metric)]
+        return chosen.set_index("method")["value"].reindex(methods)
+
+    def order(values):  # best first; equal values joined by "="
+        ranked = list(values.sort_values(ascending=False, kind="stable").items())
+        text = label(ranked[0][0]) if ranked else ""
+        for (_, before), (method, value) in zip(ranked, ranked[1:], strict=False):
+            text += f" {'=' if value == before else '>'} {label(method)}"
+        return text
+
+    for group in GROUPS:
+        top1, success = values(summary, group, "top1"), values(executed, group, "success_rate")
+        known = top1.notna() & success.notna()
+        rows.append({"group": group.capitalize(), "by label top-1": order(top1[known]),
+                     "by executed success": order(success[known]),
+                     "Kendall τ": number(kendall_tau(top1[known], success[known]), sign="+")})
+    return pd.DataFrame(rows)
+
+
 def markdown(frame: pd.DataFrame, title: str, index: bool = True) -> str:
     header = ["", *frame.columns] if index else list(frame.columns)
     lines = [f"**{title}**", "", "| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
@@ -157,14 +236,17 @@ def draw_table(frame: pd.DataFrame, title: str, path: Path) -> None:
     save(figure, path)
 
 
-def draw_intervals(summary: pd.DataFrame, standoff: int, path: Path) -> None:
-    """Per group, each Table 5 method's top-1 with its interval; the dashed line is always
-    negative, the floor a method must beat."""
+def draw_intervals(summary: pd.DataFrame, standoff: int, path: Path, rows: dict = ROWS,
+                   metric: str = "top1", ylabel: str = "top-1 accuracy (95% interval)",
+                   title: str = "Top-1 on test objects") -> None:
+    """Per group, each method of `rows` (name -> label) with its `metric` and interval; the
+    dashed line, where the summary has it, is always negative, the floor a method must
+    beat."""
     found = lookup(summary)
     figure, axes = plt.subplots(1, len(GROUPS), figsize=(12, 3.2), sharey=True, squeeze=False)
     for ax, group in zip(axes[0], GROUPS, strict=True):
-        for x, method in enumerate(ROWS):
-            row = found.get((group, standoff, method, "top1"))
+        for x, method in enumerate(rows):
+            row = found.get((group, standoff, method, metric))
             if row is not None and np.isfinite(row.value):
                 error = [[row.value - row.low], [row.high - row.value]]
                 ax.errorbar(x, row.value, yerr=error if np.isfinite(row.low) else None,
@@ -173,16 +255,15 @@ def draw_intervals(summary: pd.DataFrame, standoff: int, path: Path) -> None:
         if floor is not None and np.isfinite(floor.value):
             ax.axhline(floor.value, color="gray", linestyle="--", linewidth=1,
                        label="always negative")
-        ax.set_xticks(range(len(ROWS)), list(ROWS.values()))
-        ax.set_xlim(-0.6, len(ROWS) - 0.4)
+        ax.set_xticks(range(len(rows)), list(rows.values()), rotation=90 if len(rows) > 3 else 0)
+        ax.set_xlim(-0.6, len(rows) - 0.4)
         ax.set_title(group.capitalize())
-    axes[0, 0].set_ylabel("top-1 accuracy (95% interval)")
+    axes[0, 0].set_ylabel(ylabel)
     axes[0, 0].set_ylim(0, 1.02)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     if handles:
         axes[0, 0].legend(fontsize=8, loc="lower left")
-    figure.suptitle(f"Top-1 on test objects with bootstrap intervals over objects, "
-                    f"stand-off {standoff}")
+    figure.suptitle(f"{title} with bootstrap intervals over objects, stand-off {standoff}")
     figure.tight_layout()
     save(figure, path)
 
@@ -230,6 +311,15 @@ def add_arguments(parser) -> None:
                         help="every method's top-1, first stand-off, to write (CSV)")
     parser.add_argument("--methods-md", required=True, help="the same as Markdown")
     parser.add_argument("--fig6", required=True, help="Fig. 6 to write (PNG)")
+    parser.add_argument("--executions", nargs="+", required=True,
+                        help="the execute stage's files (methods and references)")
+    parser.add_argument("--execution-csv", required=True,
+                        help="every executed pick, all jobs together, to write (CSV)")
+    parser.add_argument("--execution-table-csv", required=True,
+                        help="success rate of the executed picks, per stand-off (CSV)")
+    parser.add_argument("--execution-table-md", required=True, help="the same as Markdown")
+    parser.add_argument("--execution-intervals", required=True,
+                        help="executed success with intervals, first stand-off (PNG)")
 
 
 def run(args) -> Logged:
@@ -260,6 +350,39 @@ def run(args) -> Logged:
         with np.load(path) as data:
             histories[group] = {k: data[k] for k in data.files}
     draw_fig6(histories, Path(args.fig6))
+    execution = report_execution(args, summary)
     written = [path for table in tables for path in table[1:]]
     return Logged(artifacts=[*written, args.intervals, args.metrics_csv, args.metrics_md,
-                             args.methods_csv, args.methods_md, args.fig6])
+                             args.methods_csv, args.methods_md, args.fig6,
+                             args.execution_table_csv, args.execution_table_md,
+                             args.execution_intervals],
+                  parent_metrics={f"executed/{r.method}/{r.group}/standoff{r.standoff}": r.value
+                                  for r in execution.itertuples()
+                                  if r.metric == "success_rate"})
+
+
+def report_execution(args, summary: pd.DataFrame) -> pd.DataFrame:
+    """execution.csv, the execution table of every stand-off with its rank agreement, and
+    the interval figure of the first; returns the execution summary."""
+    executions = pd.concat([pd.read_parquet(path) for path in args.executions],
+                           ignore_index=True)
+    io.write_csv(args.execution_csv, executions)
+    executed = execution_summary(executions, args.config["evaluation"], args.config["seed"])
+    frames, text = [], []
+    for standoff in args.standoffs:
+        frame = execution_table(executed, standoff)
+        frames.append(frame.reset_index(names="").assign(**{"stand-off": standoff}))
+        text += [markdown(frame, f"Success rate of the executed pick [95% interval over test "
+                                 f"objects], stand-off {standoff}"),
+                 markdown(rank_agreement(summary, executed, standoff),
+                          f"Do label top-1 and executed success rank the methods alike? "
+                          f"stand-off {standoff}", index=False)]
+    io.write_csv(args.execution_table_csv, pd.concat(frames, ignore_index=True))
+    io.write_text(args.execution_table_md, "\n".join(text))
+    print("\n".join(text))
+    standoff = args.standoffs[0]
+    shown = {m: label(m) for m in trained_methods(executed, standoff)} | REFERENCES
+    draw_intervals(executed, standoff, Path(args.execution_intervals), shown,
+                   "success_rate", "executed success rate (95% interval)",
+                   "Success of the executed pick")
+    return executed

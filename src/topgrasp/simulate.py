@@ -70,12 +70,14 @@ def _simulate(args, grasps: pd.DataFrame) -> Logged:
                            **{key: labels[key].sum() for key in ("trials", *OUTCOMES)}})
 
 
-def perturbations(n_grasps: int, config: dict, rng: np.random.Generator):
-    """Random draws for trials 1..K-1 of each grasp: position offsets (N,K-1,3), rotation
-    vectors (N,K-1,3) and friction factors (N,K-1). All drawn up front, so they depend only
-    on the object's seed and the number of grasps, never on trial outcomes."""
+def perturbations(n_grasps: int, config: dict, rng: np.random.Generator,
+                  per_grasp: int | None = None):
+    """Random draws for trials 1..K-1 of each grasp (or `per_grasp` perturbed trials):
+    position offsets (N,K-1,3), rotation vectors (N,K-1,3) and friction factors (N,K-1). All
+    drawn up front, so they depend only on the seed and the number of grasps, never on trial
+    outcomes."""
     sim = config["simulation"]
-    shape = (n_grasps, sim["trials"] - 1)
+    shape = (n_grasps, sim["trials"] - 1 if per_grasp is None else per_grasp)
     offsets = rng.normal(0.0, sim["position_noise"], (*shape, 3))
     rotvecs = rng.normal(0.0, np.radians(sim["angle_noise_deg"]), (*shape, 3))
     low, high = sim["friction_scale"]

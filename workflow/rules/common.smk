@@ -44,6 +44,24 @@ def object_field(field):
     return lambda wildcards: OBJECTS.loc[wildcards.object, field]
 
 
+def group_objects(group):
+    return OBJECTS.index[OBJECTS["group"] == group]
+
+
+def group_files(pattern):
+    """The files `pattern` (with {object}) of every object of the job's group."""
+    return lambda wildcards: expand(pattern, object=group_objects(wildcards.group))
+
+
+def group_field(field):
+    """The object name (field "object") or a column of the object table for every object of
+    the job's group, space-separated, in the order of group_files."""
+    table = OBJECTS.reset_index().set_index("object", drop=False)
+    return lambda wildcards: " ".join(
+        str(value) for value in table.loc[group_objects(wildcards.group), field]
+    )
+
+
 def source_mesh(wildcards):
     path = OBJECTS.loc[wildcards.object, "path"]
     return [path] if path else []
@@ -80,6 +98,14 @@ TRAINING = dict(
     seed=config["training"]["seeds"],
 )
 TRAINING_SCORES = expand(f"results/scores/{TRAINING_JOBS}.parquet", **TRAINING)
+EXECUTIONS = [
+    *expand(f"results/execution/{TRAINING_JOBS}.parquet", **TRAINING),
+    *expand(
+        "results/execution/references/{group}_standoff{standoff}.parquet",
+        group=GROUPS,
+        standoff=config["training"]["standoffs"],
+    ),
+]
 # Fig. 6: ranking training of each group, first trained stand-off, first seed.
 FIG6_HISTORIES = expand(
     "results/metrics/ranking/{group}_standoff{standoff}_seed{seed}.npz",

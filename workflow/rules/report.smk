@@ -4,6 +4,7 @@ rule report:
         differences="results/evaluation/differences.csv",
         stats="results/dataset/stats.csv",
         histories=FIG6_HISTORIES,
+        executions=EXECUTIONS,
     output:
         tables_csv=[f"{table}.csv" for table in TABLE5],
         tables_md=[f"{table}.md" for table in TABLE5],
@@ -29,6 +30,18 @@ rule report:
         ),
         methods_md="results/methods_table.md",
         fig6=report("results/fig6.png", caption="../report/fig6.rst", category="Fig. 6"),
+        execution="results/execution.csv",
+        execution_table=report(
+            "results/execution_table.csv",
+            caption="../report/execution_table.rst",
+            category="Execution",
+        ),
+        execution_md="results/execution_table.md",
+        execution_intervals=report(
+            "results/execution_intervals.png",
+            caption="../report/execution_intervals.rst",
+            category="Execution",
+        ),
     log:
         "logs/report.log",
     conda:
@@ -44,4 +57,8 @@ rule report:
         " --table5-png {output.tables_png:q} --intervals {output.intervals:q}"
         " --metrics-csv {output.metrics:q} --metrics-md {output.metrics_md:q}"
         " --methods-csv {output.methods:q} --methods-md {output.methods_md:q}"
-        " --fig6 {output.fig6:q} > {log:q} 2>&1"
+        " --fig6 {output.fig6:q} --executions {input.executions:q}"
+        " --execution-csv {output.execution:q}"
+        " --execution-table-csv {output.execution_table:q}"
+        " --execution-table-md {output.execution_md:q}"
+        " --execution-intervals {output.execution_intervals:q} > {log:q} 2>&1"

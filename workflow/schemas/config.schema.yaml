@@ -237,6 +237,14 @@ properties:
       experiment: {type: string, minLength: 1, default: topgrasp, description: Experiment name.}
       artifact_root: {type: string, default: results/mlruns,
                       description: Where a new experiment stores its artifacts.}
+  execution:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: The execute stage (docs/execution.md); changing it reruns execute and report only.
+    properties:
+      trials: {type: integer, minimum: 1, default: 10,
+               description: "Fresh, perturbed trials of each executed pick (oracle and random references too)."}
   evaluation:
     type: object
     additionalProperties: false

@@ -1,0 +1,53 @@
+# The pick of every test set, tried again in physics (docs/execution.md): each training job's
+# picks, and per (group, stand-off) the oracle and random references.
+rule execute:
+    input:
+        scores=f"results/scores/{TRAINING_JOBS}.parquet",
+        meshes=group_files("results/meshes/{object}"),
+        grasps=group_files("results/grasps/{object}.parquet"),
+    output:
+        f"results/execution/{TRAINING_JOBS}.parquet",
+    log:
+        "logs/execute/{method}_{group}_standoff{standoff}_seed{seed}.log",
+    benchmark:
+        "results/benchmarks/execute/{method}_{group}_standoff{standoff}_seed{seed}.tsv"
+    conda:
+        "../envs/topgrasp.yaml"
+    params:
+        config=stage_config("gripper", "simulation", "execution"),
+        objects=group_field("object"),
+        seeds=group_field("seed"),
+        wildcards=job_wildcards,
+    shell:
+        "topgrasp execute --config {params.config:q} --rule execute"
+        " --wildcards {params.wildcards:q} --scores {input.scores:q}"
+        " --method {wildcards.method} --seed {wildcards.seed}"
+        " --group {wildcards.group} --standoff {wildcards.standoff}"
+        " --objects {params.objects} --meshes {input.meshes:q} --grasps {input.grasps:q}"
+        " --seeds {params.seeds} --out {output:q} > {log:q} 2>&1"
+
+
+rule execute_references:
+    input:
+        test_index="results/dataset/{group}_test.parquet",
+        meshes=group_files("results/meshes/{object}"),
+        grasps=group_files("results/grasps/{object}.parquet"),
+    output:
+        "results/execution/references/{group}_standoff{standoff}.parquet",
+    log:
+        "logs/execute/references_{group}_standoff{standoff}.log",
+    benchmark:
+        "results/benchmarks/execute/references_{group}_standoff{standoff}.tsv"
+    conda:
+        "../envs/topgrasp.yaml"
+    params:
+        config=stage_config("gripper", "simulation", "execution"),
+        objects=group_field("object"),
+        seeds=group_field("seed"),
+        wildcards=job_wildcards,
+    shell:
+        "topgrasp execute --config {params.config:q} --rule execute_references"
+        " --wildcards {params.wildcards:q} --test-index {input.test_index:q}"
+        " --group {wildcards.group} --standoff {wildcards.standoff}"
+        " --objects {params.objects} --meshes {input.meshes:q} --grasps {input.grasps:q}"
+        " --seeds {params.seeds} --out {output:q} > {log:q} 2>&1"

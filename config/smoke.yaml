@@ -21,3 +21,5 @@ training:
   forest: {trees: 10}
 execution:
   trials: 3
+closed_loop:
+  views: 2

@@ -14,7 +14,7 @@ from topgrasp.evaluate import (
     top1_accuracy,
 )
 from topgrasp.methods.forest import ProbeForest
-from topgrasp.report import markdown, metrics_table, table5
+from topgrasp.tables import markdown, metrics_table, table5
 
 # Three sets: 0 has its positive on top, 1 has no positive, 2 has a negative on top of a
 # positive (never correct: predicted positive is wrong, predicted negative misses a positive).

@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 from helpers import BOX, box_inertia, grasp_table, top_face_grasps, write_urdf
 
-from topgrasp import report
+from topgrasp import tables
 from topgrasp.config import load_config
 from topgrasp.execute import execute_picks, method_picks, reference_picks
 from topgrasp.simulate import simulate_grasps
@@ -125,13 +125,13 @@ def test_execution_table_and_rank_agreement():
         rows("ranking", 0, objects, [1.0, 1.0, 1.0, 0.5], [1.0, 1.0, 1.0, 1.0]),
         rows("oracle", -1, objects, [1.0, 1.0, 1.0, 1.0], np.nan),
         rows("random", -1, objects, [0.0, 0.5, 0.0, 0.0], np.nan)], ignore_index=True)
-    summary = report.execution_summary(executions, {"bootstrap": 200, "confidence": 0.9}, 0)
+    summary = tables.execution_summary(executions, {"bootstrap": 200, "confidence": 0.9}, 0)
     value = summary.set_index(["method", "metric"])["value"]
     assert value["cnn", "success_rate"] == pytest.approx(0.5)
     assert value["cnn", "confident"] == pytest.approx(0.5)
     assert value["cnn", "confident_success_rate"] == pytest.approx(0.75)
     assert np.isnan(value["oracle", "confident_success_rate"])
-    table = report.execution_table(summary, 0)
+    table = tables.execution_table(summary, 0)
     assert list(table.index) == ["CNN", "OURS", "CNN, confident picks", "OURS, confident picks",
                                  "oracle (best label)", "random pick"]
     assert table.loc["CNN, confident picks", "Small"].endswith("(50%)")
@@ -139,9 +139,9 @@ def test_execution_table_and_rank_agreement():
     assert table.loc["OURS", "Bottles"] == "n/a"
     top1 = pd.DataFrame({"group": "small", "standoff": 0, "method": ["cnn", "ranking"],
                          "metric": "top1", "value": [0.7, 0.6]})
-    agreement = report.rank_agreement(top1, summary, 0).set_index("group")
+    agreement = tables.rank_agreement(top1, summary, 0).set_index("group")
     assert agreement.loc["Small", "by label top-1"] == "CNN > OURS"
     assert agreement.loc["Small", "by executed success"] == "OURS > CNN"
     assert agreement.loc["Small", "Kendall τ"] == "-1.00"
-    assert report.kendall_tau([1, 2, 3], [1, 2, 3]) == 1.0
-    assert report.kendall_tau([1, 2, 3], [2, 1, 3]) == pytest.approx(1 / 3)
+    assert tables.kendall_tau([1, 2, 3], [1, 2, 3]) == 1.0
+    assert tables.kendall_tau([1, 2, 3], [2, 1, 3]) == pytest.approx(1 / 3)

@@ -59,7 +59,7 @@ PER_OBJECT_RULES = ("preprocess", "render", "grasps", "simulate", "templates")
 REPRODUCED = [*DATA_FILES, "results/table5.csv", "results/table5_standoff1.csv",
               "results/evaluation/summary.csv", "results/metrics_table.csv",
               "results/methods_table.csv", "results/execution.csv",
-              "results/execution_table.csv"]
+              "results/execution_table.csv", "results/closed_loop.csv"]
 
 
 @pytest.mark.slow
@@ -153,7 +153,8 @@ def test_smoke_run_writes_table5_metrics_and_figures(smoke_runs):
     for name in ("table5.csv", "table5.md", "table5.png", "table5_standoff1.md", "fig6.png",
                  "table5_intervals.png", "metrics_table.csv", "metrics_table.md",
                  "methods_table.csv", "methods_table.md", "execution.csv",
-                 "execution_table.csv", "execution_table.md", "execution_intervals.png"):
+                 "execution_table.csv", "execution_table.md", "execution_intervals.png",
+                 "closed_loop.csv", "closed_loop_table.csv", "closed_loop_table.md"):
         assert (results / name).stat().st_size > 0, name
     wide = pd.read_csv(results / "methods_table.csv", index_col=0)
     assert list(wide.index) == [m.label for m in methods.registry().values()] + [
@@ -214,7 +215,7 @@ def test_label_threshold_reruns_binarize_onward_never_the_simulation(smoke_runs)
     assert jobs_to_run(smoke_runs[0]) == Counter()
     rerun = jobs_to_run(smoke_runs[0], labels={"threshold": 0.5})
     assert set(rerun) == {"binarize", "split", "sets", "train", "evaluate", "execute",
-                          "execute_references", "report", "all"}
+                          "execute_references", "closed_loop", "report", "all"}
 
 
 @pytest.mark.slow
@@ -228,8 +229,9 @@ def test_ranking_learning_rate_reruns_only_its_methods_training_and_the_tables(s
     readers = [m for m in methods.registry().values() if "ranking" in m.config]
     assert [m.name for m in readers] == ["ranking", "topn"]
     # Their executions rerun too, never another method's.
+    # (The closed loop of each group and stand-off runs every model of it.)
     assert rerun == Counter({"train": len(readers) * 4 * 2, "execute": len(readers) * 4 * 2,
-                             "evaluate": 1, "report": 1, "all": 1})
+                             "closed_loop": 4 * 2, "evaluate": 1, "report": 1, "all": 1})
 
 
 @pytest.mark.slow
@@ -243,8 +245,8 @@ def test_an_evaluation_setting_reruns_evaluate_and_report_never_training(smoke_r
 def test_execution_trials_rerun_execute_and_report_never_training(smoke_runs):
     rerun = jobs_to_run(smoke_runs[0], execution={"trials": 4})
     jobs = len(methods.registry()) * 4 * 2
-    assert rerun == Counter({"execute": jobs, "execute_references": 4 * 2, "report": 1,
-                             "all": 1})
+    assert rerun == Counter({"execute": jobs, "execute_references": 4 * 2, "closed_loop": 4 * 2,
+                             "report": 1, "all": 1})
 
 
 @pytest.mark.slow
@@ -280,7 +282,7 @@ def test_smoke_run_executes_every_pick_and_the_oracle_is_never_beaten(smoke_runs
 def test_number_of_views_reruns_rendering_onward_not_meshes_or_simulation(smoke_runs):
     rerun = jobs_to_run(smoke_runs[0], views={"count": 4})
     assert set(rerun) == {"render", "templates", "sets", "train", "evaluate", "execute",
-                          "execute_references", "report", "all"}
+                          "execute_references", "closed_loop", "report", "all"}
     assert rerun["render"] == 8
 
 
@@ -289,7 +291,7 @@ def test_same_config_and_seed_give_byte_identical_data_and_table5(smoke_runs):
     first, second = smoke_runs
     files = sorted(p.relative_to(first) for pattern in REPRODUCED for p in first.glob(pattern))
     # catalog, grasps and robustness, the Table 5s, evaluation, metrics and methods tables,
-    # executed picks and their table
-    assert len(files) == 1 + 2 * 8 + 2 + 3 + 2
+    # executed picks and their table, the closed loop's views
+    assert len(files) == 1 + 2 * 8 + 2 + 3 + 3
     for relative in files:
         assert (first / relative).read_bytes() == (second / relative).read_bytes(), relative

@@ -27,6 +27,7 @@ STAGES = {
     "train": "train",
     "evaluate": "evaluate",
     "execute": "execute",
+    "closed-loop": "closed_loop",
     "report": "report",
     "predict": "predict",
 }

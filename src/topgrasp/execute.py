@@ -89,15 +89,22 @@ def execute_picks(picks: pd.DataFrame, objects: dict, config: dict) -> pd.DataFr
             for row, grasp_id in zip(mine.index, mine["grasp_id"], strict=True):
                 grasp = by_id.loc[int(grasp_id)]
                 rng = np.random.default_rng([int(seed), EXECUTION_STREAM, int(grasp_id)])
-                draws = (d[0] for d in perturbations(1, config, rng, per_grasp=trials))
                 pos = grasp[["pos_x", "pos_y", "pos_z"]].to_numpy(float)
                 quat = grasp[["quat_x", "quat_y", "quat_z", "quat_w"]].to_numpy(float)
-                # trial_poses yields the unperturbed grasp first: every execution is perturbed.
-                for pose in list(trial_poses(pos, quat, *draws))[1:]:
-                    counts[sim.trial(*pose)[0]][row] += 1
+                for outcome in perturbed_trials(sim, pos, quat, rng, trials, config):
+                    counts[outcome][row] += 1
     out = picks[["set", "object", "grasp_id"]].assign(trials=trials, **counts)
     out["success_rate"] = out["success"] / trials
     return out
+
+
+def perturbed_trials(sim: GraspSimulator, pos, quat, rng: np.random.Generator, trials: int,
+                     config: dict) -> list[str]:
+    """The outcomes of `trials` attempts at the hand pose (pos, quat), each perturbed by
+    simulate's noise drawn from `rng`."""
+    draws = (d[0] for d in perturbations(1, config, rng, per_grasp=trials))
+    # trial_poses yields the unperturbed pose first: every execution trial is perturbed.
+    return [sim.trial(*pose)[0] for pose in list(trial_poses(pos, quat, *draws))[1:]]
 
 
 def executions(picks: pd.DataFrame, objects: dict, config: dict, **keys) -> pd.DataFrame:
@@ -130,10 +137,14 @@ def run(args) -> Logged:
                                                               seeds).items()],
                           ignore_index=True)
     io.write_parquet(args.out, table)
-    metrics = {}
+    return Logged(metrics={"picks": len(table), **success_metrics(table, args)})
+
+
+def success_metrics(table: pd.DataFrame, args) -> dict:
+    """Trials and each method's mean success rate, printed and as a job's metrics."""
+    metrics = {"trials": int(table["trials"].sum())}
     for method, mine in table.groupby("method", sort=True):
         metrics[f"success_rate/{method}"] = mine["success_rate"].mean()
         print(f"{method} {args.group} stand-off {args.standoff}: {len(mine)} picks, "
               f"success rate {mine['success_rate'].mean():.3f}")
-    return Logged(metrics={"picks": len(table), "trials": int(table["trials"].sum()),
-                           **metrics})
+    return metrics

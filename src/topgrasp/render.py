@@ -252,16 +252,19 @@ def estimate_normals(points, eye, radius: float, max_nn: int):
     return np.asarray(cloud.normals)
 
 
-def render_views(mesh, config: dict, rng: np.random.Generator):
+def render_views(mesh, config: dict, rng: np.random.Generator, viewpoints=None):
     """The Views arrays of docs/data.md for a mesh (path or mesh object, object frame).
 
     config: the validated config (keys views, camera, noise); rng: the noise stream, seeded
-    with the object's own seed."""
+    with the object's own seed; viewpoints (V,3): the camera positions, by default the
+    training views' Fibonacci sphere."""
     mesh = load_mesh(mesh)
     scene = make_scene(mesh)
     cam, noise, vws = config["camera"], config["noise"], config["views"]
     K = intrinsics(cam)
-    poses = look_at(fibonacci_sphere(vws["count"], vws["radius"]), np.zeros(3))
+    if viewpoints is None:
+        viewpoints = fibonacci_sphere(vws["count"], vws["radius"])
+    poses = look_at(viewpoints, np.zeros(3))
     # The hull's projection bounds the object's pixels tighter than its box's: fewer rays.
     # The vertices' projection has the same rectangle (a projection's extremes over the hull
     # lie at hull vertices), so the hull itself is not computed.

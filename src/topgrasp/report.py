@@ -19,209 +19,24 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from topgrasp import io, methods  # noqa: E402
-from topgrasp.evaluate import summarize_metrics  # noqa: E402
-from topgrasp.methods import BASELINES, OURS  # noqa: E402
+from topgrasp import io  # noqa: E402
 from topgrasp.sources import GROUPS  # noqa: E402
+from topgrasp.tables import (  # noqa: E402
+    REFERENCES,
+    ROWS,
+    data_metric,
+    execution_summary,
+    execution_table,
+    label,
+    lookup,
+    markdown,
+    methods_table,
+    metrics_table,
+    rank_agreement,
+    table5,
+    trained_methods,
+)
 from topgrasp.tracking import Logged  # noqa: E402
-
-
-def label(method: str) -> str:
-    """A method's row label (its own name when it is not installed here)."""
-    return methods.registry()[method].label if method in methods.registry() else method
-
-
-ROWS = {method: label(method) for method in (*BASELINES, OURS)}  # Table 5's methods
-REFERENCES = {"oracle": "oracle (best label)", "random": "random pick"}  # execute's
-# Per executed pick: its success rate; whether the method was confident (top score > τ); the
-# success rate where it was (NaN elsewhere, so that means leave those picks out).
-EXECUTION_METRICS = ("success_rate", "confident", "confident_success_rate")
-
-
-def in_registry_order(trained) -> list[str]:
-    """The methods `trained`, installed ones in registry order, any others after them."""
-    present = [m for m in methods.registry() if m in set(trained)]
-    return present + sorted(set(trained) - set(present))
-METRIC_COLUMNS = {"top1": "top-1", "top1_with_positive": "top-1, sets with a positive",
-                  "top_p": "mean p of the pick"}
-
-
-def number(value: float, low: float = np.nan, high: float = np.nan, sign: str = "") -> str:
-    """0.72 [0.61, 0.83]; n/a for a missing value; the interval only where it exists."""
-    if not np.isfinite(value):
-        return "n/a"
-    text = f"{value:{sign}.2f}"
-    return f"{text} [{low:{sign}.2f}, {high:{sign}.2f}]" if np.isfinite(low) else text
-
-
-def lookup(summary: pd.DataFrame) -> dict:
-    return {(r.group, r.standoff, r.method, r.metric): r for r in summary.itertuples()}
-
-
-def cell(found: dict, key: tuple) -> str:
-    row = found.get(key)
-    return "n/a" if row is None else number(row.value, row.low, row.high)
-
-
-def data_metric(found: dict, group: str, standoff: int, metric: str):
-    """A metric of the test sets themselves (always_negative, has_positive, oracle_p,
-    random_p): the same under every method, so the first method that has it; None if none."""
-    rows = [row for (g, k, _, m), row in found.items() if (g, k, m) == (group, standoff, metric)]
-    return rows[0] if rows else None
-
-
-def data_rows(found: dict, group: str, standoff: int) -> tuple[str, str]:
-    """`always negative` and `sets with a positive` of a group."""
-    always = data_metric(found, group, standoff, "always_negative")
-    positive = data_metric(found, group, standoff, "has_positive")
-    if always is None:
-        return "n/a", "n/a"
-    count = int(round(positive.value * positive.sets))
-    return number(always.value, always.low, always.high), f"{count} of {positive.sets}"
-
-
-def data_cell(found: dict, group: str, standoff: int, metric: str) -> str:
-    row = data_metric(found, group, standoff, metric)
-    return "n/a" if row is None else number(row.value, row.low, row.high)
-
-
-def table5(summary, differences, stats, standoff: int) -> pd.DataFrame:
-    """The table as strings: rows data ratio, methods, difference, data rows; columns groups."""
-    found = lookup(summary)
-    test = stats[stats["split"] == "test"].set_index("group")
-    ratio_column = "data_ratio" if standoff == 0 else "data_ratio_standoff1"
-    table = {"data ratio": {g: number(test[ratio_column].get(g, np.nan)) for g in GROUPS}}
-    for method, row in ROWS.items():
-        table[row] = {g: cell(found, (g, standoff, method, "top1")) for g in GROUPS}
-    difference = {g: "n/a" for g in GROUPS}
-    for r in differences[differences["standoff"] == standoff].itertuples():
-        difference[r.group] = (f"{number(r.difference, r.low, r.high, '+')}"
-                               f" vs {label(r.baseline)}")
-    table[f"{ROWS[OURS]} − best baseline"] = difference
-    data = {g: data_rows(found, g, standoff) for g in GROUPS}
-    table["always negative"] = {g: data[g][0] for g in GROUPS}
-    table["sets with a positive"] = {g: data[g][1] for g in GROUPS}
-    frame = pd.DataFrame(table).T[list(GROUPS)]
-    frame.columns = [g.capitalize() for g in GROUPS]
-    return frame
-
-
-def methods_table(summary: pd.DataFrame, standoff: int) -> pd.DataFrame:
-    """Table 5 widened to every trained method: top-1 [interval] per method and group, then
-    always negative; a method's rows in registry order (methods no longer installed last)."""
-    found = lookup(summary)
-    trained = summary.loc[summary["standoff"] == standoff, "method"]
-    table = {label(m): {g: cell(found, (g, standoff, m, "top1")) for g in GROUPS}
-             for m in in_registry_order(trained)}
-    table["always negative"] = {g: data_rows(found, g, standoff)[0] for g in GROUPS}
-    frame = pd.DataFrame(table).T.reindex(columns=list(GROUPS))
-    frame.columns = [g.capitalize() for g in GROUPS]
-    return frame
-
-
-def metrics_table(summary: pd.DataFrame, max_k: int) -> pd.DataFrame:
-    """Per stand-off, group and method: top-1, top-1 on the sets with a positive, mean p of
-    the top-ranked grasp and precision_at_1..k; then the oracle (best p of each set) and a
-    random pick (mean p of each set) as the bounds of mean p."""
-    found = lookup(summary)
-    columns = {**METRIC_COLUMNS, **{f"precision_at_{k}": f"P@{k}" for k in range(1, max_k + 1)}}
-    present = in_registry_order(summary["method"])
-    rows = []
-    for standoff in sorted(set(summary["standoff"])):
-        for group in GROUPS:
-            for method in present:
-                rows.append({"stand-off": standoff, "group": group, "method": label(method),
-                             **{label: cell(found, (group, standoff, method, metric))
-                                for metric, label in columns.items()}})
-            for bound, metric in (("oracle", "oracle_p"), ("random pick", "random_p")):
-                rows.append({"stand-off": standoff, "group": group, "method": bound,
-                             **{label: "" for label in columns.values()},
-                             METRIC_COLUMNS["top_p"]: data_cell(found, group, standoff,
-                                                                metric)})
-    return pd.DataFrame(rows)
-
-
-def execution_summary(executions: pd.DataFrame, settings: dict, seed: int) -> pd.DataFrame:
-    """evaluate's summary rows (mean over seeds, interval over test objects) of the executed
-    picks' EXECUTION_METRICS, for every method and reference (whose seed is -1: they do not
-    depend on training)."""
-    rows = executions.assign(
-        confident=executions["predicted"],
-        confident_success_rate=executions["success_rate"].where(executions["predicted"] == 1))
-    return summarize_metrics(rows, list(EXECUTION_METRICS), settings, seed)[0]
-
-
-def execution_table(summary: pd.DataFrame, standoff: int) -> pd.DataFrame:
-    """Success rate of the executed pick [interval]: a row per trained method, then each
-    method on the picks it was confident in (top score > τ; their share in brackets), then
-    the oracle and random references; columns groups."""
-    found = lookup(summary)
-    trained = trained_methods(summary, standoff)
-
-    def confident(method, group):
-        share = found.get((group, standoff, method, "confident"))
-        text = cell(found, (group, standoff, method, "confident_success_rate"))
-        return text if text == "n/a" else f"{text} ({share.value:.0%})"
-
-    table = {label(m): {g: cell(found, (g, standoff, m, "success_rate")) for g in GROUPS}
-             for m in trained}
-    table.update({f"{label(m)}, confident picks": {g: confident(m, g) for g in GROUPS}
-                  for m in trained})
-    table.update({text: {g: cell(found, (g, standoff, ref, "success_rate")) for g in GROUPS}
-                  for ref, text in REFERENCES.items()})
-    frame = pd.DataFrame(table).T.reindex(columns=list(GROUPS))
-    frame.columns = [g.capitalize() for g in GROUPS]
-    return frame
-
-
-def trained_methods(summary: pd.DataFrame, standoff: int) -> list[str]:
-    """The methods of `summary` at a stand-off, in registry order, references left out."""
-    present = summary.loc[summary["standoff"] == standoff, "method"]
-    return [m for m in in_registry_order(present) if m not in REFERENCES]
-
-
-def kendall_tau(a, b) -> float:
-    """Kendall's τ-a of two score lists over the same items (NaN for fewer than 2)."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    i, j = np.triu_indices(len(a), 1)
-    if len(i) == 0:
-        return float("nan")
-    return float(np.mean(np.sign(a[i] - a[j]) * np.sign(b[i] - b[j])))
-
-
-def rank_agreement(summary: pd.DataFrame, executed: pd.DataFrame, standoff: int):
-    """Per group: the methods ordered by label top-1 and by executed success (best first)
-    and Kendall's τ between the two orders (1 the same, −1 reversed)."""
-    methods, rows = trained_methods(executed, standoff), []
-
-    def values(table, group, metric):
-        chosen = table[(table["group"] == group) & (table["standoff"] == standoff)
-                       & (table["metric"] == metric)]
-        return chosen.set_index("method")["value"].reindex(methods)
-
-    def order(values):  # best first; equal values joined by "="
-        ranked = list(values.sort_values(ascending=False, kind="stable").items())
-        text = label(ranked[0][0]) if ranked else ""
-        for (_, before), (method, value) in zip(ranked, ranked[1:], strict=False):
-            text += f" {'=' if value == before else '>'} {label(method)}"
-        return text
-
-    for group in GROUPS:
-        top1, success = values(summary, group, "top1"), values(executed, group, "success_rate")
-        known = top1.notna() & success.notna()
-        rows.append({"group": group.capitalize(), "by label top-1": order(top1[known]),
-                     "by executed success": order(success[known]),
-                     "Kendall τ": number(kendall_tau(top1[known], success[known]), sign="+")})
-    return pd.DataFrame(rows)
-
-
-def markdown(frame: pd.DataFrame, title: str, index: bool = True) -> str:
-    header = ["", *frame.columns] if index else list(frame.columns)
-    lines = [f"**{title}**", "", "| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
-    for name, row in frame.iterrows():
-        values = [str(v) for v in row]
-        lines.append("| " + " | ".join([f"**{name}**", *values] if index else values) + " |")
-    return "\n".join(lines) + "\n"
 
 
 def draw_table(frame: pd.DataFrame, title: str, path: Path) -> None:
@@ -311,15 +126,21 @@ def add_arguments(parser) -> None:
                         help="every method's top-1, first stand-off, to write (CSV)")
     parser.add_argument("--methods-md", required=True, help="the same as Markdown")
     parser.add_argument("--fig6", required=True, help="Fig. 6 to write (PNG)")
-    parser.add_argument("--executions", nargs="+", required=True,
-                        help="the execute stage's files (methods and references)")
-    parser.add_argument("--execution-csv", required=True,
-                        help="every executed pick, all jobs together, to write (CSV)")
-    parser.add_argument("--execution-table-csv", required=True,
-                        help="success rate of the executed picks, per stand-off (CSV)")
-    parser.add_argument("--execution-table-md", required=True, help="the same as Markdown")
+    add_execution_arguments(parser, "--executions", "execution", "the execute stage's")
     parser.add_argument("--execution-intervals", required=True,
                         help="executed success with intervals, first stand-off (PNG)")
+    add_execution_arguments(parser, "--closed-loop", "closed-loop", "the closed_loop stage's")
+
+
+def add_execution_arguments(parser, inputs: str, prefix: str, stage: str) -> None:
+    """The files of executed grasps (`inputs`) and the three outputs made of them: all rows
+    as one CSV, and the success-rate table as CSV and Markdown."""
+    parser.add_argument(inputs, nargs="+", required=True, help=f"{stage} files")
+    parser.add_argument(f"--{prefix}-csv", required=True,
+                        help=f"{stage} rows, all jobs together, to write (CSV)")
+    parser.add_argument(f"--{prefix}-table-csv", required=True,
+                        help="their success rate per method and group, per stand-off (CSV)")
+    parser.add_argument(f"--{prefix}-table-md", required=True, help="the same as Markdown")
 
 
 def run(args) -> Logged:
@@ -351,38 +172,54 @@ def run(args) -> Logged:
             histories[group] = {k: data[k] for k in data.files}
     draw_fig6(histories, Path(args.fig6))
     execution = report_execution(args, summary)
+    closed = write_executions(args, args.closed_loop, args.closed_loop_csv,
+                              args.closed_loop_table_csv, args.closed_loop_table_md,
+                              "the closed loop's grasp (unseen views, topgrasp predict)",
+                              summary)
     written = [path for table in tables for path in table[1:]]
     return Logged(artifacts=[*written, args.intervals, args.metrics_csv, args.metrics_md,
                              args.methods_csv, args.methods_md, args.fig6,
                              args.execution_table_csv, args.execution_table_md,
-                             args.execution_intervals],
-                  parent_metrics={f"executed/{r.method}/{r.group}/standoff{r.standoff}": r.value
-                                  for r in execution.itertuples()
-                                  if r.metric == "success_rate"})
+                             args.execution_intervals, args.closed_loop_table_csv,
+                             args.closed_loop_table_md],
+                  parent_metrics={f"{prefix}/{r.method}/{r.group}/standoff{r.standoff}": r.value
+                                  for prefix, rows in (("executed", execution),
+                                                       ("closed_loop", closed))
+                                  for r in rows.itertuples() if r.metric == "success_rate"})
 
 
 def report_execution(args, summary: pd.DataFrame) -> pd.DataFrame:
     """execution.csv, the execution table of every stand-off with its rank agreement, and
     the interval figure of the first; returns the execution summary."""
-    executions = pd.concat([pd.read_parquet(path) for path in args.executions],
-                           ignore_index=True)
-    io.write_csv(args.execution_csv, executions)
-    executed = execution_summary(executions, args.config["evaluation"], args.config["seed"])
-    frames, text = [], []
-    for standoff in args.standoffs:
-        frame = execution_table(executed, standoff)
-        frames.append(frame.reset_index(names="").assign(**{"stand-off": standoff}))
-        text += [markdown(frame, f"Success rate of the executed pick [95% interval over test "
-                                 f"objects], stand-off {standoff}"),
-                 markdown(rank_agreement(summary, executed, standoff),
-                          f"Do label top-1 and executed success rank the methods alike? "
-                          f"stand-off {standoff}", index=False)]
-    io.write_csv(args.execution_table_csv, pd.concat(frames, ignore_index=True))
-    io.write_text(args.execution_table_md, "\n".join(text))
-    print("\n".join(text))
+    executed = write_executions(args, args.executions, args.execution_csv,
+                                args.execution_table_csv, args.execution_table_md,
+                                "the executed pick", summary)
     standoff = args.standoffs[0]
     shown = {m: label(m) for m in trained_methods(executed, standoff)} | REFERENCES
     draw_intervals(executed, standoff, Path(args.execution_intervals), shown,
                    "success_rate", "executed success rate (95% interval)",
                    "Success of the executed pick")
+    return executed
+
+
+def write_executions(args, paths, csv, table_csv, table_md, what: str,
+                     summary: pd.DataFrame) -> pd.DataFrame:
+    """All `paths` (execute or closed_loop files) as one CSV, and per stand-off the table of
+    their success rates with the rank agreement against label top-1; returns their
+    summary."""
+    executions = pd.concat([pd.read_parquet(path) for path in paths], ignore_index=True)
+    io.write_csv(csv, executions)
+    executed = execution_summary(executions, args.config["evaluation"], args.config["seed"])
+    frames, text = [], []
+    for standoff in args.standoffs:
+        frame = execution_table(executed, standoff)
+        frames.append(frame.reset_index(names="").assign(**{"stand-off": standoff}))
+        text += [markdown(frame, f"Success rate of {what} [95% interval over test objects], "
+                                 f"stand-off {standoff}"),
+                 markdown(rank_agreement(summary, executed, standoff),
+                          f"Do label top-1 and the success of {what} rank the methods alike? "
+                          f"stand-off {standoff}", index=False)]
+    io.write_csv(table_csv, pd.concat(frames, ignore_index=True))
+    io.write_text(table_md, "\n".join(text))
+    print("\n".join(text))
     return executed

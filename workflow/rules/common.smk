@@ -106,6 +106,12 @@ EXECUTIONS = [
         standoff=config["training"]["standoffs"],
     ),
 ]
+CLOSED_LOOPS = expand(
+    "results/closed_loop/{group}_standoff{standoff}_seed{seed}.parquet",
+    group=GROUPS,
+    standoff=config["training"]["standoffs"],
+    seed=config["training"]["seeds"],
+)
 # Fig. 6: ranking training of each group, first trained stand-off, first seed.
 FIG6_HISTORIES = expand(
     "results/metrics/ranking/{group}_standoff{standoff}_seed{seed}.npz",

@@ -51,3 +51,36 @@ rule execute_references:
         " --group {wildcards.group} --standoff {wildcards.standoff}"
         " --objects {params.objects} --meshes {input.meshes:q} --grasps {input.grasps:q}"
         " --seeds {params.seeds} --out {output:q} > {log:q} 2>&1"
+
+
+# The deployed system, end to end (docs/execution.md): unseen views of each test object,
+# `topgrasp predict` with every trained model of the job, the returned grasp executed.
+rule closed_loop:
+    input:
+        split="results/dataset/split.csv",
+        models=expand(
+            "results/models/{method}/{{group}}_standoff{{standoff}}_seed{{seed}}.model",
+            method=METHODS,
+        ),
+        meshes=group_files("results/meshes/{object}"),
+    output:
+        "results/closed_loop/{group}_standoff{standoff}_seed{seed}.parquet",
+    log:
+        "logs/closed_loop/{group}_standoff{standoff}_seed{seed}.log",
+    benchmark:
+        "results/benchmarks/closed_loop/{group}_standoff{standoff}_seed{seed}.tsv"
+    conda:
+        "../envs/topgrasp.yaml"
+    params:
+        config=stage_config(
+            "views", "camera", "noise", "gripper", "simulation", "execution", "closed_loop"
+        ),
+        objects=group_field("object"),
+        seeds=group_field("seed"),
+        wildcards=job_wildcards,
+    shell:
+        "topgrasp closed-loop --config {params.config:q} --rule closed_loop"
+        " --wildcards {params.wildcards:q} --split {input.split:q} --models {input.models:q}"
+        " --group {wildcards.group} --standoff {wildcards.standoff} --seed {wildcards.seed}"
+        " --objects {params.objects} --meshes {input.meshes:q} --seeds {params.seeds}"
+        " --out {output:q} > {log:q} 2>&1"

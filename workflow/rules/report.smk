@@ -5,6 +5,7 @@ rule report:
         stats="results/dataset/stats.csv",
         histories=FIG6_HISTORIES,
         executions=EXECUTIONS,
+        closed_loop=CLOSED_LOOPS,
     output:
         tables_csv=[f"{table}.csv" for table in TABLE5],
         tables_md=[f"{table}.md" for table in TABLE5],
@@ -37,6 +38,13 @@ rule report:
             category="Execution",
         ),
         execution_md="results/execution_table.md",
+        closed_loop="results/closed_loop.csv",
+        closed_loop_table=report(
+            "results/closed_loop_table.csv",
+            caption="../report/closed_loop_table.rst",
+            category="Execution",
+        ),
+        closed_loop_md="results/closed_loop_table.md",
         execution_intervals=report(
             "results/execution_intervals.png",
             caption="../report/execution_intervals.rst",
@@ -61,4 +69,7 @@ rule report:
         " --execution-csv {output.execution:q}"
         " --execution-table-csv {output.execution_table:q}"
         " --execution-table-md {output.execution_md:q}"
-        " --execution-intervals {output.execution_intervals:q} > {log:q} 2>&1"
+        " --execution-intervals {output.execution_intervals:q}"
+        " --closed-loop {input.closed_loop:q} --closed-loop-csv {output.closed_loop:q}"
+        " --closed-loop-table-csv {output.closed_loop_table:q}"
+        " --closed-loop-table-md {output.closed_loop_md:q} > {log:q} 2>&1"

@@ -245,6 +245,14 @@ properties:
     properties:
       trials: {type: integer, minimum: 1, default: 10,
                description: "Fresh, perturbed trials of each executed pick (oracle and random references too)."}
+  closed_loop:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: The closed_loop stage (docs/execution.md); changing it reruns closed_loop and report only.
+    properties:
+      views: {type: integer, minimum: 1, default: 8,
+              description: "Unseen views per test object, drawn at random on the views' sphere; each view's cloud goes to topgrasp predict with every trained model."}
   evaluation:
     type: object
     additionalProperties: false

@@ -1,0 +1,137 @@
+"""The closed loop: the system a user deploys, end to end, for one (group, stand-off, seed).
+
+For each test object of the group, `closed_loop.views` viewpoints are drawn uniformly on the
+training views' sphere from SeedSequence([object seed, 3]), so never the training viewpoints
+(a Fibonacci sphere), and rendered with the sensor model (topgrasp.render). Only a view's
+segmented cloud and its camera pose go on, into `topgrasp predict`'s own code: the
+candidates (contact points on the cloud, normals estimated from the cloud, templates as in
+training) and, for each trained model of the job, its top-scoring grasp. That hand pose is
+executed `execution.trials` times as the execute stage does, the perturbations drawn from
+SeedSequence([object seed, 4, view]): every model meets the same trials at the same view.
+The reference `random` executes a uniformly random candidate of the same cloud
+(SeedSequence([object seed, 5, view])).
+
+A view whose cloud gives no candidate counts as a failed pick (no trial, success 0)."""
+
+import numpy as np
+import pandas as pd
+
+from topgrasp import io, model_file
+from topgrasp.execute import perturbed_trials, success_metrics
+from topgrasp.predict import candidates, choose
+from topgrasp.render import render_views
+from topgrasp.simulate import OUTCOMES, GraspSimulator
+from topgrasp.tracking import Logged
+
+VIEWPOINT_STREAM, TRIAL_STREAM, RANDOM_STREAM = 3, 4, 5
+COLUMNS = ["method", "group", "standoff", "seed", "set", "object", "view", "hypotheses",
+           "score", "tau", "predicted", "pos_x", "pos_y", "pos_z", "quat_x", "quat_y",
+           "quat_z", "quat_w", "trials", *OUTCOMES, "success_rate"]
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--group", required=True)
+    parser.add_argument("--standoff", type=int, choices=(0, 1), required=True)
+    parser.add_argument("--seed", type=int, required=True, help="the training seed")
+    parser.add_argument("--split", required=True, help="results/dataset/split.csv")
+    parser.add_argument("--models", nargs="+", required=True, help="the job's model files")
+    parser.add_argument("--objects", nargs="*", default=[], help="the group's objects")
+    parser.add_argument("--meshes", nargs="*", default=[], help="their mesh folders")
+    parser.add_argument("--seeds", type=int, nargs="*", default=[], help="their own seeds")
+    parser.add_argument("--out", required=True, help="closed-loop parquet to write")
+
+
+def unseen_viewpoints(count: int, radius: float, rng: np.random.Generator) -> np.ndarray:
+    """`count` camera positions drawn uniformly on the sphere of `radius` (V,3)."""
+    directions = rng.standard_normal((count, 3))
+    return radius * directions / np.linalg.norm(directions, axis=1, keepdims=True)
+
+
+def unseen_views(mesh, config: dict, seed: int) -> dict:
+    """The object's views from `closed_loop.views` random viewpoints, with the sensor noise;
+    viewpoints and noise both from SeedSequence([object seed, VIEWPOINT_STREAM])."""
+    rng = np.random.default_rng([seed, VIEWPOINT_STREAM])
+    viewpoints = unseen_viewpoints(config["closed_loop"]["views"], config["views"]["radius"],
+                                   rng)
+    return render_views(mesh, config, rng, viewpoints)
+
+
+def picks_of_view(models: list, found, seed: int, view: int) -> list[dict]:
+    """Each model's choice among a view's candidates, and the random reference's."""
+    rows = [{"method": info["method"], **summary(choose(model, info, found))}
+            for model, info in models]
+    rng = np.random.default_rng([seed, RANDOM_STREAM, view])
+    standoff = models[0][1]["standoff"]
+    grasp = found.pose(int(rng.integers(len(found.index))), standoff)
+    rows.append({"method": "random", "hypotheses": len(found.index), "score": np.nan,
+                 "tau": np.nan, "predicted": np.nan, **pose_columns(grasp)})
+    return rows
+
+
+def summary(result: dict) -> dict:
+    return {"hypotheses": result["hypotheses"], "score": result["score"],
+            "tau": result["tau"], "predicted": float(result["predicted_success"]),
+            **pose_columns(result["grasp"])}
+
+
+def pose_columns(grasp: dict) -> dict:
+    return {**dict(zip(("pos_x", "pos_y", "pos_z"), grasp["position"], strict=True)),
+            **dict(zip(("quat_x", "quat_y", "quat_z", "quat_w"), grasp["quaternion_xyzw"],
+                       strict=True))}
+
+
+def no_candidate(models: list) -> list[dict]:
+    """The picks of a view without any candidate: every method and the reference fail."""
+    return [{"method": name, "hypotheses": 0, "predicted": 0.0}
+            for name in [info["method"] for _, info in models] + ["random"]]
+
+
+def object_loop(name: str, mesh, seed: int, models: list, config: dict) -> list[dict]:
+    """Every view's picks of one object, each executed; rows of COLUMNS (without the job's
+    keys)."""
+    views = unseen_views(f"{mesh}/mesh.obj", config, seed)
+    trials, settings = config["execution"]["trials"], models[0][1]["settings"]
+    rows = []
+    with GraspSimulator(f"{mesh}/object.urdf", config) as sim:
+        for v, pose in enumerate(views["camera_poses"]):
+            # As `topgrasp predict` reads a cloud file: float64 points.
+            points = views["points"][views["view_offsets"][v]:views["view_offsets"][v + 1]]
+            points = points.astype(np.float64)
+            try:
+                picks = picks_of_view(models, candidates(settings, points, pose), seed, v)
+            except ValueError:  # no candidate in this cloud
+                picks = no_candidate(models)
+            for pick in picks:
+                counts = dict.fromkeys(OUTCOMES, 0)
+                if pick["hypotheses"]:
+                    position = [pick[k] for k in ("pos_x", "pos_y", "pos_z")]
+                    quat = [pick[k] for k in ("quat_x", "quat_y", "quat_z", "quat_w")]
+                    rng = np.random.default_rng([seed, TRIAL_STREAM, v])
+                    for outcome in perturbed_trials(sim, position, quat, rng, trials, config):
+                        counts[outcome] += 1
+                done = sum(counts.values())
+                rows.append({**pick, "set": f"{name}/{v}", "object": name, "view": v,
+                             "trials": done, **counts,
+                             "success_rate": counts["success"] / done if done else 0.0})
+    return rows
+
+
+def run(args) -> Logged:
+    split = pd.read_csv(args.split)
+    test = set(split.loc[(split["split"] == "test") & (split["group"] == args.group), "object"])
+    models = []
+    for path in args.models:
+        try:
+            models.append(model_file.load(path))
+        except model_file.ModelFileError as error:  # e.g. a group without training data
+            print(f"skipped: {error}")
+    rows = []
+    if models:
+        listed = zip(args.objects, args.meshes, args.seeds, strict=True)
+        for name, mesh, seed in listed:
+            if name in test:
+                rows += object_loop(name, mesh, seed, models, args.config)
+    keys = {"group": args.group, "standoff": args.standoff, "seed": args.seed}
+    table = pd.DataFrame(rows).assign(**keys).reindex(columns=COLUMNS)
+    io.write_parquet(args.out, table)
+    return Logged(metrics={"views": table["set"].nunique(), **success_metrics(table, args)})

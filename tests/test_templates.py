@@ -178,3 +178,27 @@ def test_fast_extraction_equals_the_plain_definition(config):
                                          axes[k], settings)
         assert counts[k] == count
         np.testing.assert_allclose(fast[k], slow, atol=1e-5)
+
+
+def test_view_frames_take_the_cloud_normal_at_the_nearest_point(config):
+    sphere = trimesh.creation.icosphere(subdivisions=4, radius=0.04)
+    view = view_of(sphere, [0, 0, 0.6], config)
+    contacts = np.array([[0, 0, 0.04], [0.02, 0, np.sqrt(0.04**2 - 0.02**2)]])
+    grasps = grasp_table(contacts, contacts / 0.04, config["grasps"])
+    mesh_mode = object_templates("ball", view, grasps, config["templates"])
+    view_mode = {**config["templates"], "frame_normals": "view"}
+    # A cloud whose normals are the sphere's own: the frames of the nearest cloud points,
+    # within the cloud's spacing (about 1 mm here) of the mesh frames.
+    radial = view["points"] / np.linalg.norm(view["points"], axis=1, keepdims=True)
+    same = object_templates("ball", {**view, "normals": radial}, grasps, view_mode)
+    columns = ["point_id", "roll_id", "grasp_id_0", "grasp_id_1"]
+    pd.testing.assert_frame_equal(same[1][columns], mesh_mode[1][columns])
+    np.testing.assert_allclose(same[1]["angle"], mesh_mode[1]["angle"], atol=np.radians(3))
+    assert np.abs(same[0].astype(float) - mesh_mode[0]).mean() < 0.02
+    # Normals tilted by 20 degrees: other frames (the angle to the camera follows them).
+    tilt = np.array([np.sin(np.radians(20)), 0.0, np.cos(np.radians(20))])
+    tilted = {**view, "normals": np.tile(tilt, (len(view["points"]), 1))}
+    _, index = object_templates("ball", tilted, grasps, view_mode)
+    top = index[index["point_id"] == 0]  # its camera direction is exactly +z
+    assert len(top) == config["grasps"]["rolls"]
+    np.testing.assert_allclose(np.degrees(top["angle"]), 20.0, atol=1e-6)

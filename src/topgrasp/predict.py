@@ -74,7 +74,8 @@ def hypotheses(points, pose, settings: dict, contact_points: int | None = None):
     K = intrinsics(camera)
     view = {"camera_poses": pose[None], "intrinsics": K,
             "depth": depth_image(points, pose, K, camera["height"], camera["width"])[None],
-            "points": points.astype(np.float32), "view_offsets": np.array([0, len(points)])}
+            "points": points.astype(np.float32), "normals": normals.astype(np.float32),
+            "view_offsets": np.array([0, len(points)])}
     return table, view
 
 

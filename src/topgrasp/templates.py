@@ -44,6 +44,20 @@ def template_frames(grasps: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
     return contact, axes
 
 
+def view_frames(contact, roll, points, normals) -> np.ndarray:
+    """Template axes (N,3,3) as template_frames makes them, but z along the view cloud's
+    normal (render's estimate) at the cloud point nearest each contact point, as `topgrasp
+    predict` sees a cloud (templates.frame_normals: view)."""
+    nearest = np.empty(len(contact), np.int64)
+    for start in range(0, len(contact), 256):  # bounded memory: 256 x points distances
+        chunk = contact[start:start + 256]
+        squared = ((chunk[:, None, :] - points[None, :, :].astype(float)) ** 2).sum(axis=2)
+        nearest[start:start + 256] = squared.argmin(axis=1)
+    normal = normals[nearest].astype(float)
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+    return hand_rotation(-normal, roll) * np.array([1.0, -1.0, -1.0])
+
+
 def visible(contact, normal, pose, intrinsics, depth, tolerance):
     """Which contact points the camera sees: in front, inside the image, on the observed
     surface (depth within `tolerance`) and facing the camera. Also returns the angle between
@@ -144,12 +158,17 @@ def object_templates(name, views, grasps: pd.DataFrame, settings):
         "grasp_id_1": other.reindex(pd.MultiIndex.from_frame(base[["point_id", "roll_id"]]))
         .to_numpy(),
     }
-    contact, axes = template_frames(base)
-    normal = axes[:, :, 2]
+    contact, mesh_axes = template_frames(base)
     arrays, rows = [], []
     for v in range(len(views["camera_poses"])):
         pose, depth = views["camera_poses"][v], views["depth"][v]
         points = views["points"][views["view_offsets"][v]:views["view_offsets"][v + 1]]
+        axes = mesh_axes
+        if settings.get("frame_normals", "mesh") == "view" and len(points):
+            offsets = views["view_offsets"][v:v + 2]
+            cloud_normals = views["normals"][offsets[0]:offsets[1]]
+            axes = view_frames(contact, base["roll"].to_numpy(), points, cloud_normals)
+        normal = axes[:, :, 2]
         seen, angle, pixel = visible(contact, normal, pose, views["intrinsics"], depth,
                                      settings["visibility_tolerance"])
         if not seen.any() or len(points) == 0:

@@ -202,6 +202,8 @@ properties:
                              description: "A contact point is seen when the view's depth there is within this (m)."}
       min_surface_points: {type: integer, minimum: 0, default: 30,
                            description: "Templates with fewer observed points are rejected (paper: 30)."}
+      frame_normals: {enum: [mesh, view], default: mesh,
+                      description: "The template frame's z at training: the mesh normal at the contact point (mesh), or the view cloud's estimated normal there (view), as topgrasp predict sees a cloud (docs/execution.md)."}
   labels:
     type: object
     additionalProperties: false

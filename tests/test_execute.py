@@ -137,11 +137,13 @@ def test_execution_table_and_rank_agreement():
     assert table.loc["CNN, confident picks", "Small"].endswith("(50%)")
     assert table.loc["oracle (best label)", "Small"].startswith("1.00")
     assert table.loc["OURS", "Bottles"] == "n/a"
-    top1 = pd.DataFrame({"group": "small", "standoff": 0, "method": ["cnn", "ranking"],
-                         "metric": "top1", "value": [0.7, 0.6]})
+    top1 = pd.DataFrame({"group": "small", "standoff": 0, "method": ["cnn", "ranking"] * 2,
+                         "metric": ["top1", "top1", "top_p", "top_p"],
+                         "value": [0.7, 0.6, 0.5, 0.8]})
     agreement = tables.rank_agreement(top1, summary, 0).set_index("group")
     assert agreement.loc["Small", "by label top-1"] == "CNN > OURS"
     assert agreement.loc["Small", "by executed success"] == "OURS > CNN"
     assert agreement.loc["Small", "Kendall τ"] == "-1.00"
+    assert agreement.loc["Small", "τ, mean p of the pick vs executed"] == "+1.00"
     assert tables.kendall_tau([1, 2, 3], [1, 2, 3]) == 1.0
     assert tables.kendall_tau([1, 2, 3], [2, 1, 3]) == pytest.approx(1 / 3)

@@ -176,8 +176,10 @@ def kendall_tau(a, b) -> float:
 
 
 def rank_agreement(summary: pd.DataFrame, executed: pd.DataFrame, standoff: int):
-    """Per group: the methods ordered by label top-1 and by executed success (best first)
-    and Kendall's τ between the two orders (1 the same, −1 reversed)."""
+    """Per group: the methods ordered by label top-1 and by executed success (best first),
+    Kendall's τ between the two orders (1 the same, −1 reversed), and τ between the order by
+    the mean label p of the pick (τ-free: how good the pick is by its label) and executed
+    success."""
     methods, rows = trained_methods(executed, standoff), []
 
     def values(table, group, metric):
@@ -194,10 +196,14 @@ def rank_agreement(summary: pd.DataFrame, executed: pd.DataFrame, standoff: int)
 
     for group in GROUPS:
         top1, success = values(summary, group, "top1"), values(executed, group, "success_rate")
+        pick_p = values(summary, group, "top_p")
         known = top1.notna() & success.notna()
+        both = pick_p.notna() & success.notna()
         rows.append({"group": group.capitalize(), "by label top-1": order(top1[known]),
                      "by executed success": order(success[known]),
-                     "Kendall τ": number(kendall_tau(top1[known], success[known]), sign="+")})
+                     "Kendall τ": number(kendall_tau(top1[known], success[known]), sign="+"),
+                     "τ, mean p of the pick vs executed": number(
+                         kendall_tau(pick_p[both], success[both]), sign="+")})
     return pd.DataFrame(rows)
 
 

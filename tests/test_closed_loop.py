@@ -45,11 +45,12 @@ def test_each_closed_loop_grasp_is_what_topgrasp_predict_returns(smoke_runs, tmp
                     & (rows["hypotheses"] > 0)].head(2).itertuples():
         views = unseen_views(results / "meshes" / row.object / "mesh.obj", config,
                              object_seed(config["seed"], row.object))
-        start, end = views["view_offsets"][row.view:row.view + 2]
-        cloud = tmp_path / f"{row.object}_{row.view}.ply"
+        view = int(row.view)  # float in the CSV when a job wrote no row
+        start, end = views["view_offsets"][view:view + 2]
+        cloud = tmp_path / f"{row.object}_{view}.ply"
         o3d.io.write_point_cloud(str(cloud), o3d.geometry.PointCloud(
             o3d.utility.Vector3dVector(views["points"][start:end].astype(np.float64))))
-        eye = views["camera_poses"][row.view][:3, 3]
+        eye = views["camera_poses"][view][:3, 3]
         model = results / "models" / row.method / \
             f"{row.group}_standoff{row.standoff}_seed{row.seed}.model"
         out = subprocess.run(

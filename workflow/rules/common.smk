@@ -45,7 +45,9 @@ def object_field(field):
 
 
 def group_objects(group):
-    return OBJECTS.index[OBJECTS["group"] == group]
+    """The objects that may be in `group`: its own, and the user meshes whose group
+    preprocessing decides by their size (group "" here)."""
+    return OBJECTS.index[OBJECTS["group"].isin([group, ""])]
 
 
 def group_files(pattern):

@@ -104,6 +104,11 @@ def test_references_take_the_best_label_and_a_seeded_random_grasp():
     # A set's random pick does not depend on the other sets.
     alone = reference_picks(index[index["set"] == "b/0"], 0, seeds)["random"]
     assert alone["grasp_id"].tolist() == random["grasp_id"].tolist()[2:]
+    # A group without test objects: no picks, and executing none writes an empty table.
+    empty = pd.DataFrame(columns=["set", "object", "view", "y0", "y1", "p0", "p1"])
+    nothing = reference_picks(empty, 0, seeds)
+    assert all(len(picks) == 0 for picks in nothing.values())
+    assert len(execute_picks(nothing["oracle"], {}, CONFIG)) == 0
     # Over many sets a random pick is spread over the set's members.
     many = pd.DataFrame({"set": [f"a/{v}" for v in range(200) for _ in range(4)],
                          "object": "a", "view": np.repeat(np.arange(200), 4),

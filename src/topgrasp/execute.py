@@ -60,6 +60,8 @@ def reference_picks(index: pd.DataFrame, standoff: int, seeds: dict) -> dict:
     """{"oracle": picks, "random": picks} of a group's test index at one stand-off. The oracle
     takes the set's highest p (NaN counts as 0, the first row on ties); the random pick is
     drawn from the object's seed and the set's view, so it does not depend on other sets."""
+    if len(index) == 0:  # a group without test objects (its index lacks the grasp ids)
+        return {name: pd.DataFrame(columns=PICK_COLUMNS) for name in REFERENCES}
     rows = index.rename(columns={f"grasp_id_{standoff}": "grasp_id", f"p{standoff}": "p"})
     rows = rows.assign(p=rows["p"].fillna(0.0), order=np.arange(len(rows)))
     picks = {}

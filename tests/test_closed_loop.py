@@ -45,7 +45,7 @@ def test_each_closed_loop_grasp_is_what_topgrasp_predict_returns(smoke_runs, tmp
                     & (rows["hypotheses"] > 0)].head(2).itertuples():
         views = unseen_views(results / "meshes" / row.object / "mesh.obj", config,
                              object_seed(config["seed"], row.object))
-        view = int(row.view)  # float in the CSV when a job wrote no row
+        view = row.view
         start, end = views["view_offsets"][view:view + 2]
         cloud = tmp_path / f"{row.object}_{view}.ply"
         o3d.io.write_point_cloud(str(cloud), o3d.geometry.PointCloud(

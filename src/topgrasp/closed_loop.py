@@ -13,6 +13,8 @@ The reference `random` executes a uniformly random candidate of the same cloud
 
 A view whose cloud gives no candidate counts as a failed pick (no trial, success 0)."""
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
@@ -35,8 +37,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, required=True, help="the training seed")
     parser.add_argument("--split", required=True, help="results/dataset/split.csv")
     parser.add_argument("--models", nargs="+", required=True, help="the job's model files")
-    parser.add_argument("--objects", nargs="*", default=[], help="the group's objects")
-    parser.add_argument("--meshes", nargs="*", default=[], help="their mesh folders")
+    parser.add_argument("--meshes", nargs="*", default=[],
+                        help="the mesh folders (results/meshes/{object}) of the group's objects")
     parser.add_argument("--seeds", type=int, nargs="*", default=[], help="their own seeds")
     parser.add_argument("--out", required=True, help="closed-loop parquet to write")
 
@@ -127,11 +129,12 @@ def run(args) -> Logged:
             print(f"skipped: {error}")
     rows = []
     if models:
-        listed = zip(args.objects, args.meshes, args.seeds, strict=True)
-        for name, mesh, seed in listed:
-            if name in test:
-                rows += object_loop(name, mesh, seed, models, args.config)
+        for mesh, seed in zip(args.meshes, args.seeds, strict=True):
+            if Path(mesh).name in test:
+                rows += object_loop(Path(mesh).name, mesh, seed, models, args.config)
     keys = {"group": args.group, "standoff": args.standoff, "seed": args.seed}
-    table = pd.DataFrame(rows).assign(**keys).reindex(columns=COLUMNS)
+    # The counts stay integers when a job has no row (a group without models or test objects).
+    counts = dict.fromkeys(["view", "hypotheses", "trials", *OUTCOMES], "int64")
+    table = pd.DataFrame(rows).assign(**keys).reindex(columns=COLUMNS).astype(counts)
     io.write_parquet(args.out, table)
     return Logged(metrics={"views": table["set"].nunique(), **success_metrics(table, args)})

@@ -13,12 +13,14 @@ never from the labels' stream (the object seed alone): so the same grasp meets t
 trials whichever method picks it, and differences between methods are paired (common random
 numbers). Success rate of a pick = successes / trials; an invalid trial is not a success."""
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
 from topgrasp import io
 from topgrasp.evaluate import score_file_sets
-from topgrasp.simulate import OUTCOMES, GraspSimulator, perturbations, trial_poses
+from topgrasp.simulate import OUTCOMES, GraspSimulator, perturb_pose, perturbations
 from topgrasp.tracking import Logged
 
 EXECUTION_STREAM = 1  # the trials' draws: SeedSequence([object seed, 1, grasp id])
@@ -37,8 +39,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, default=-1, help="the job's seed (with --scores)")
     parser.add_argument("--group", required=True)
     parser.add_argument("--standoff", type=int, choices=(0, 1), required=True)
-    parser.add_argument("--objects", nargs="*", default=[], help="the group's objects")
-    parser.add_argument("--meshes", nargs="*", default=[], help="their mesh folders")
+    parser.add_argument("--meshes", nargs="*", default=[],
+                        help="the mesh folders (results/meshes/{object}) of the group's objects")
     parser.add_argument("--grasps", nargs="*", default=[], help="their grasps parquet files")
     parser.add_argument("--seeds", type=int, nargs="*", default=[], help="their own seeds")
     parser.add_argument("--out", required=True, help="executions parquet to write")
@@ -78,8 +80,8 @@ def reference_picks(index: pd.DataFrame, standoff: int, seeds: dict) -> dict:
 
 
 def execute_picks(picks: pd.DataFrame, objects: dict, config: dict) -> pd.DataFrame:
-    """Trial counts per pick (columns set, object, grasp_id, trials, OUTCOMES...,
-    success_rate), in the order of `picks`. `objects`: name -> (urdf, grasps table, seed);
+    """Trial counts per pick (columns PICK_COLUMNS, trials, OUTCOMES..., success_rate), in
+    the order of `picks`. `objects`: name -> (urdf, grasps table, seed);
     one simulator per object, for all its picks."""
     trials = int(config["execution"]["trials"])
     picks = picks.reset_index(drop=True)
@@ -95,7 +97,7 @@ def execute_picks(picks: pd.DataFrame, objects: dict, config: dict) -> pd.DataFr
                 quat = grasp[["quat_x", "quat_y", "quat_z", "quat_w"]].to_numpy(float)
                 for outcome in perturbed_trials(sim, pos, quat, rng, trials, config):
                     counts[outcome][row] += 1
-    out = picks[["set", "object", "grasp_id"]].assign(trials=trials, **counts)
+    out = picks[PICK_COLUMNS].assign(trials=trials, **counts)
     out["success_rate"] = out["success"] / trials
     return out
 
@@ -104,24 +106,23 @@ def perturbed_trials(sim: GraspSimulator, pos, quat, rng: np.random.Generator, t
                      config: dict) -> list[str]:
     """The outcomes of `trials` attempts at the hand pose (pos, quat), each perturbed by
     simulate's noise drawn from `rng`."""
-    draws = (d[0] for d in perturbations(1, config, rng, per_grasp=trials))
-    # trial_poses yields the unperturbed pose first: every execution trial is perturbed.
-    return [sim.trial(*pose)[0] for pose in list(trial_poses(pos, quat, *draws))[1:]]
+    offsets, rotvecs, friction = (d[0] for d in perturbations(1, config, rng, per_grasp=trials))
+    return [sim.trial(*perturb_pose(pos, quat, offset, rotvec), float(scale))[0]
+            for offset, rotvec, scale in zip(offsets, rotvecs, friction, strict=True)]
 
 
 def executions(picks: pd.DataFrame, objects: dict, config: dict, **keys) -> pd.DataFrame:
-    """execute_picks of `picks`, with the job's keys (method, group, standoff, seed) and the
-    pick's `predicted` as columns (COLUMNS)."""
-    done = execute_picks(picks, objects, config)
-    done["predicted"] = picks["predicted"].to_numpy(float)
-    return done.assign(**keys)[COLUMNS]
+    """execute_picks of `picks`, with the job's keys (method, group, standoff, seed) as
+    columns (COLUMNS)."""
+    return execute_picks(picks, objects, config).assign(**keys)[COLUMNS]
 
 
 def read_objects(args) -> dict:
-    """name -> (urdf, grasps table, seed) of the objects on the command line."""
-    listed = zip(args.objects, args.meshes, args.grasps, args.seeds, strict=True)
-    return {name: (f"{mesh}/object.urdf", pd.read_parquet(grasps), seed)
-            for name, mesh, grasps, seed in listed}
+    """name -> (urdf, grasps table, seed) of the objects on the command line (each named by
+    its mesh folder)."""
+    listed = zip(args.meshes, args.grasps, args.seeds, strict=True)
+    return {Path(mesh).name: (f"{mesh}/object.urdf", pd.read_parquet(grasps), seed)
+            for mesh, grasps, seed in listed}
 
 
 def run(args) -> Logged:

@@ -48,12 +48,9 @@ def view_frames(contact, roll, points, normals) -> np.ndarray:
     """Template axes (N,3,3) as template_frames makes them, but z along the view cloud's
     normal (render's estimate) at the cloud point nearest each contact point, as `topgrasp
     predict` sees a cloud (templates.frame_normals: view)."""
-    nearest = np.empty(len(contact), np.int64)
-    for start in range(0, len(contact), 256):  # bounded memory: 256 x points distances
-        chunk = contact[start:start + 256]
-        squared = ((chunk[:, None, :] - points[None, :, :].astype(float)) ** 2).sum(axis=2)
-        nearest[start:start + 256] = squared.argmin(axis=1)
-    normal = normals[nearest].astype(float)
+    from scipy.spatial import cKDTree  # only in this mode: the stage's start-up stays light
+
+    normal = normals[cKDTree(points).query(contact)[1]].astype(float)
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
     return hand_rotation(-normal, roll) * np.array([1.0, -1.0, -1.0])
 
@@ -164,6 +161,7 @@ def object_templates(name, views, grasps: pd.DataFrame, settings):
         pose, depth = views["camera_poses"][v], views["depth"][v]
         points = views["points"][views["view_offsets"][v]:views["view_offsets"][v + 1]]
         axes = mesh_axes
+        # .get: model files written before the key existed mean "mesh"
         if settings.get("frame_normals", "mesh") == "view" and len(points):
             offsets = views["view_offsets"][v:v + 2]
             cloud_normals = views["normals"][offsets[0]:offsets[1]]

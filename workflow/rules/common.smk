@@ -56,11 +56,10 @@ def group_files(pattern):
 
 
 def group_field(field):
-    """The object name (field "object") or a column of the object table for every object of
-    the job's group, space-separated, in the order of group_files."""
-    table = OBJECTS.reset_index().set_index("object", drop=False)
+    """A column of the object table for every object of the job's group, space-separated,
+    in the order of group_files."""
     return lambda wildcards: " ".join(
-        str(value) for value in table.loc[group_objects(wildcards.group), field]
+        str(value) for value in OBJECTS.loc[group_objects(wildcards.group), field]
     )
 
 

@@ -15,7 +15,6 @@ rule execute:
         "../envs/topgrasp.yaml"
     params:
         config=stage_config("gripper", "simulation", "execution"),
-        objects=group_field("object"),
         seeds=group_field("seed"),
         wildcards=job_wildcards,
     shell:
@@ -23,7 +22,7 @@ rule execute:
         " --wildcards {params.wildcards:q} --scores {input.scores:q}"
         " --method {wildcards.method} --seed {wildcards.seed}"
         " --group {wildcards.group} --standoff {wildcards.standoff}"
-        " --objects {params.objects} --meshes {input.meshes:q} --grasps {input.grasps:q}"
+        " --meshes {input.meshes:q} --grasps {input.grasps:q}"
         " --seeds {params.seeds} --out {output:q} > {log:q} 2>&1"
 
 
@@ -42,14 +41,13 @@ rule execute_references:
         "../envs/topgrasp.yaml"
     params:
         config=stage_config("gripper", "simulation", "execution"),
-        objects=group_field("object"),
         seeds=group_field("seed"),
         wildcards=job_wildcards,
     shell:
         "topgrasp execute --config {params.config:q} --rule execute_references"
         " --wildcards {params.wildcards:q} --test-index {input.test_index:q}"
         " --group {wildcards.group} --standoff {wildcards.standoff}"
-        " --objects {params.objects} --meshes {input.meshes:q} --grasps {input.grasps:q}"
+        " --meshes {input.meshes:q} --grasps {input.grasps:q}"
         " --seeds {params.seeds} --out {output:q} > {log:q} 2>&1"
 
 
@@ -75,12 +73,11 @@ rule closed_loop:
         config=stage_config(
             "views", "camera", "noise", "gripper", "simulation", "execution", "closed_loop"
         ),
-        objects=group_field("object"),
         seeds=group_field("seed"),
         wildcards=job_wildcards,
     shell:
         "topgrasp closed-loop --config {params.config:q} --rule closed_loop"
         " --wildcards {params.wildcards:q} --split {input.split:q} --models {input.models:q}"
         " --group {wildcards.group} --standoff {wildcards.standoff} --seed {wildcards.seed}"
-        " --objects {params.objects} --meshes {input.meshes:q} --seeds {params.seeds}"
+        " --meshes {input.meshes:q} --seeds {params.seeds}"
         " --out {output:q} > {log:q} 2>&1"

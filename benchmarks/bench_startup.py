@@ -19,6 +19,7 @@ import argparse
 import filecmp
 import json
 import os
+import re
 import resource
 import shutil
 import subprocess
@@ -73,7 +74,8 @@ def jobs(config: dict, work: Path) -> dict:
                    str(row.seed), "--mesh", str(mesh / "mesh.obj"),
                    "--out", str(work / "grasps" / f"{OBJECT}.parquet")],
         "simulate": ["simulate", "--config", stage_config(small, "gripper", "simulation"),
-                     "--seed", str(row.seed), "--urdf", str(mesh / "object.urdf"),
+                     "--object", OBJECT, "--seed", str(row.seed),
+                     "--urdf", str(mesh / "object.urdf"),
                      "--grasps", str(work / "grasps" / f"{OBJECT}.parquet"),
                      "--out", str(work / "labels" / f"{OBJECT}.parquet")],
         "templates": ["templates", "--config", stage_config(config, "templates"),
@@ -84,6 +86,18 @@ def jobs(config: dict, work: Path) -> dict:
                       "--index", str(work / "templates" / f"{OBJECT}.parquet"),
                       "--figure", str(work / "figures" / f"templates_{OBJECT}.png")],
     }
+
+
+def accepted(argv: list, env: dict) -> list:
+    """`argv` less the options (each with its value) that this version's stage does not
+    take (an older revision's simulate has no --object), so both versions run one job."""
+    usage = subprocess.run([sys.executable, "-m", "topgrasp.cli", argv[0], "--help"], env=env,
+                           capture_output=True, text=True, check=True).stdout
+    options = set(re.findall(r"--[a-z-]+", usage))
+    pairs = [argv[k:k + 2] if "=" not in argv[k] else [argv[k]]
+             for k in range(1, len(argv)) if argv[k].startswith("--")]
+    return [argv[0], *(item for pair in pairs if pair[0].split("=")[0] in options
+                       for item in pair)]
 
 
 def environment(src: Path | None, spool: Path) -> dict:
@@ -147,7 +161,7 @@ def main() -> None:
         for name, src in versions.items():
             work = tmp / f"work-{name}"
             env = environment(src, tmp / f"spool-{name}")
-            results[name] = {stage: time_job(argv, env, args.repeat)
+            results[name] = {stage: time_job(accepted(argv, env), env, args.repeat)
                              for stage, argv in jobs(config, work).items()}
         files = {name: outputs(tmp / f"work-{name}") for name in versions}
         same = [str(k) for k in files["after"]

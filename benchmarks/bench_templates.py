@@ -31,7 +31,7 @@ def main() -> None:
     mesh.apply_scale(0.1 / mesh.extents.max())
     mesh.apply_translation(-mesh.centroid)
     rendered = render.render_views(mesh, config, np.random.default_rng(0))
-    grasps = sample_grasps(mesh, config["grasps"], np.random.default_rng(0))
+    grasps = sample_grasps(mesh.triangles, config["grasps"], np.random.default_rng(0))
     settings = {**config["templates"], "min_surface_points": 0}  # time every candidate
     best = np.inf
     for _ in range(args.repeats):

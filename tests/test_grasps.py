@@ -3,14 +3,15 @@ import pandas as pd
 import pybullet
 import trimesh
 
+from topgrasp import io
 from topgrasp.cli import main
-from topgrasp.grasps import farthest_points, sample_grasps
+from topgrasp.grasps import face_areas_and_normals, farthest_points, sample_grasps, sample_surface
 
 
 def test_grasp_grid_counts_order_and_poses(config, rng):
     settings = config["grasps"]
     sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.05)
-    grasps = sample_grasps(sphere, settings, rng)
+    grasps = sample_grasps(sphere.triangles, settings, rng)
     points, rolls = settings["contact_points"], settings["rolls"]
     assert len(grasps) == points * rolls * 2
     assert (grasps["grasp_id"] == np.arange(len(grasps))).all()
@@ -33,7 +34,7 @@ def test_grasp_grid_counts_order_and_poses(config, rng):
 def test_contact_points_are_spread_evenly(config, rng):
     sphere = trimesh.creation.icosphere(subdivisions=4, radius=0.05)
     settings = {**config["grasps"], "contact_points": 40}
-    grasps = sample_grasps(sphere, settings, rng).drop_duplicates("point_id")
+    grasps = sample_grasps(sphere.triangles, settings, rng).drop_duplicates("point_id")
     points = grasps[["contact_x", "contact_y", "contact_z"]].to_numpy()
     spacing = np.linalg.norm(points[:, None] - points[None], axis=2)
     np.fill_diagonal(spacing, np.inf)
@@ -41,6 +42,29 @@ def test_contact_points_are_spread_evenly(config, rng):
     random_spacing = np.linalg.norm(uniform[:, None] - uniform[None], axis=2)
     np.fill_diagonal(random_spacing, np.inf)
     assert spacing.min() > 2 * random_spacing.min()
+
+
+def test_surface_sampling_is_trimeshs_bit_for_bit(tmp_path):
+    """grasps reads and samples the mesh without trimesh (a second of start-up), but must
+    give the points, faces and normals trimesh gives, so the grasps files stay the same."""
+    rng = np.random.default_rng(5)
+    box = trimesh.creation.box([0.03, 0.05, 0.08])
+    blob = trimesh.creation.icosphere(subdivisions=3, radius=0.04)
+    blob.vertices *= rng.uniform(0.7, 1.3, size=(len(blob.vertices), 1))  # uneven faces
+    degenerate = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 0, 0]],
+                                 [[0, 1, 2], [0, 1, 3]], process=False)  # a zero-area face
+    for k, mesh in enumerate([box, blob, degenerate]):
+        mesh.export(tmp_path / f"{k}.obj")
+        loaded = trimesh.load(tmp_path / f"{k}.obj", force="mesh")  # as grasps once read it
+        vertices, faces = io.read_obj(tmp_path / f"{k}.obj")
+        areas, normals = face_areas_and_normals(vertices[faces])
+        assert np.array_equal(areas, loaded.area_faces)
+        assert np.array_equal(normals, loaded.face_normals)
+        for seed in (0, 123):
+            points, index = sample_surface(vertices[faces], areas, 500, seed)
+            expected, expected_index = trimesh.sample.sample_surface(loaded, 500, seed=seed)
+            assert np.array_equal(index, expected_index)
+            assert np.array_equal(points, expected)
 
 
 def test_farthest_points_picks_extremes():

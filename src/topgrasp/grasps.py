@@ -8,7 +8,6 @@ stand-off 0 and the configured stand-off, as in the paper's dataset."""
 
 import numpy as np
 import pandas as pd
-import trimesh
 
 from topgrasp import io
 from topgrasp.geometry import hand_rotation, matrix_to_quaternion
@@ -22,8 +21,8 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> Logged:
-    mesh = trimesh.load(args.mesh, force="mesh")
-    return _write(args, sample_grasps(mesh, args.config["grasps"],
+    vertices, faces = io.read_obj(args.mesh)
+    return _write(args, sample_grasps(vertices[faces], args.config["grasps"],
                                       np.random.default_rng(args.seed)))
 
 
@@ -49,20 +48,50 @@ def farthest_points(points: np.ndarray, count: int) -> np.ndarray:
     return chosen
 
 
-def contact_points(mesh: trimesh.Trimesh, count: int, oversample: int, rng) -> tuple:
+def face_areas_and_normals(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Area and outward unit normal (zero for a degenerate face) of each (F,3,3) triangle,
+    in trimesh's arithmetic (`area_faces`, `face_normals`), without importing trimesh."""
+    edges = triangles[:, 1:] - triangles[:, :2]
+    cross = np.cross(edges[:, 0], edges[:, 1])
+    areas = np.sqrt((cross**2).sum(axis=1)) / 2.0
+    norm = np.sqrt(np.dot(cross * cross, [1.0, 1.0, 1.0]))
+    valid = norm > 100 * np.finfo(np.float64).resolution
+    normals = np.zeros_like(cross)
+    normals[valid] = cross[valid] * (1.0 / norm[valid])[:, None]
+    return areas, normals
+
+
+def sample_surface(triangles: np.ndarray, areas: np.ndarray, count: int, seed: int) -> tuple:
+    """`count` points uniform over the surface and the index of the face of each: the draws
+    and arithmetic of trimesh.sample.sample_surface, so the same seed gives the same points."""
+    random = np.random.default_rng(seed).random
+    cumulative = np.cumsum(areas)
+    faces = np.searchsorted(cumulative, random(count) * cumulative[-1])
+    origins = triangles[faces, 0]
+    vectors = triangles[faces, 1:] - origins[:, None]
+    # Two uniform lengths along the edges fill a parallelogram; fold its far half back.
+    lengths = random((count, 2, 1))
+    lengths[lengths.sum(axis=1).reshape(-1) > 1.0] -= 1.0
+    return (vectors * np.abs(lengths)).sum(axis=1) + origins, faces
+
+
+def contact_points(triangles: np.ndarray, count: int, oversample: int, rng) -> tuple:
     """`count` evenly spread surface points and their outward face normals."""
-    dense, faces = trimesh.sample.sample_surface(mesh, count * oversample,
-                                                 seed=int(rng.integers(2**31)))
+    areas, normals = face_areas_and_normals(triangles)
+    dense, faces = sample_surface(triangles, areas, count * oversample,
+                                  seed=int(rng.integers(2**31)))
     keep = farthest_points(dense, count)
-    return dense[keep], mesh.face_normals[faces[keep]]
+    return dense[keep], normals[faces[keep]]
 
 
 def _xyz(prefix: str, array: np.ndarray, axes: str = "xyz") -> dict:
     return {f"{prefix}_{axis}": array[:, i] for i, axis in enumerate(axes)}
 
 
-def sample_grasps(mesh: trimesh.Trimesh, settings: dict, rng) -> pd.DataFrame:
-    points, normals = contact_points(mesh, settings["contact_points"], settings["oversample"], rng)
+def sample_grasps(triangles: np.ndarray, settings: dict, rng) -> pd.DataFrame:
+    """Grasps on a mesh given as its (F,3,3) triangles."""
+    points, normals = contact_points(triangles, settings["contact_points"],
+                                     settings["oversample"], rng)
     return grasp_table(points, normals, settings)
 
 

@@ -75,7 +75,8 @@ def main() -> None:
     jobs = {k: job_seconds(v) for k, v in runs.items()}
     stages = sorted(set(jobs["before"]["stage"]) | set(jobs["after"]["stage"]),
                     key=lambda s: (s not in DATA_STAGES, s))
-    print("\njob-seconds per stage (wall | CPU), from Snakemake's benchmark files:")
+    print("\njob-seconds per stage (wall | CPU), from Snakemake's benchmark files (its CPU "
+          "misses the end of jobs longer than 15 s: read the wall column on an idle machine):")
     for stage in stages:
         cells = []
         for k in runs:
@@ -85,12 +86,11 @@ def main() -> None:
         print(f"  {stage:12s} " + "   ".join(cells))
     common = [s for s in DATA_STAGES if all((jobs[k]["stage"] == s).any() for k in runs)]
     n_objects = jobs["after"]["stage"].eq("simulate").sum()
-    for column, label in (("s", "wall"), ("cpu", "CPU")):
-        rate = {k: n_objects / (jobs[k][jobs[k]["stage"].isin(common)][column].sum() / 3600)
-                for k in runs}
-        print(f"data stages ({', '.join(common)}), objects per core-hour ({label}): "
-              f"{rate['before']:.0f} before, {rate['after']:.0f} after, "
-              f"{rate['after'] / rate['before']:.2f}x")
+    rate = {k: n_objects / (jobs[k][jobs[k]["stage"].isin(common)]["s"].sum() / 3600)
+            for k in runs}
+    print(f"data stages ({', '.join(common)}), objects per core-hour (wall job-seconds): "
+          f"{rate['before']:.0f} before, {rate['after']:.0f} after, "
+          f"{rate['after'] / rate['before']:.2f}x")
 
     before, after = files(args.before), files(args.after)
     differ = sorted(k for k in after if before.get(k) != after[k])

@@ -1,10 +1,15 @@
 """Scale model: per-object cost of each stage from a finished run, projected to other configs.
 
-Reads Snakemake's benchmark files (results/benchmarks/{rule}/*.tsv, one per job: its CPU
-seconds, i.e. core-seconds, which other work on a busy machine does not inflate as it does
-the wall seconds) and the output sizes of a finished run of `--measured` (default
-config/config.yaml), and projects each stage to every `--target` (default config/study.yaml
-and config/paper.yaml).
+Reads Snakemake's benchmark files (results/benchmarks/{rule}/*.tsv, one per job) and the
+output sizes of a finished run of `--measured` (default config/config.yaml), and projects each
+stage to every `--target` (default config/study.yaml and config/paper.yaml).
+
+A job's cost is its wall seconds (the files' `s`), read as core-seconds: measure a run made
+with no more jobs than cores (`-j2` here) on an otherwise idle machine, where every job, on
+one thread, owns a core. Not the files' `cpu_time`: Snakemake samples a job's process tree
+every 0.5 s for 15 s and then every 30 s, and keeps the last sample, so it misses the end of
+every job longer than 15 s (on the default run, 388 CPU s of data jobs against 542 s that
+/usr/bin/time measured for the whole run, and 535 wall job-seconds).
 
 A data job costs a fixed part f (interpreter, imports, run record: bench_startup.py's figures
 per stage, read from results/bench/startup.json when that benchmark has run, else 0) and
@@ -30,8 +35,11 @@ longest measured job and the target's median and longest (the costliest measured
 the target's settings): on many cores the longest job, not the mean, bounds a stage's wall
 time.
 
-Training is counted per job (methods x groups x stand-offs x seeds), not per object; its
-projection is a range, as one run cannot tell the fixed from the data-bound part of a job.
+Training is counted per job (methods x groups x stand-offs x seeds, the methods resolved as the
+Snakefile does), each from the measured jobs of its method, not per object; its projection is a
+range, from a fixed cost per job (fixed optimizer steps) to one that grows with the group's
+templates, as one run cannot tell the fixed from the data-bound part of a job.
+
 Disk is scaled the same way from the sizes of each output folder. Prints Markdown tables.
 
     python benchmarks/scale_model.py [--results results] [--measured config/config.yaml]
@@ -45,6 +53,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from topgrasp import methods
 from topgrasp.config import load_config_file
 from topgrasp.sources import list_objects
 
@@ -66,9 +75,16 @@ DISK = {"meshes": "preprocess", "views": "render", "grasps": "grasps", "labels":
         "templates": "templates", "dataset": "templates"}
 
 
-def training_jobs(config: dict) -> int:
+def training_methods(config: dict) -> list:
+    """The methods a run of `config` trains, as the Snakefile resolves them."""
+    return config["training"]["methods"] or list(methods.registry())
+
+
+def training_jobs(config: dict) -> list:
+    """The method of each training job of `config` (groups x stand-offs x seeds each)."""
     training = config["training"]
-    return 3 * 4 * len(training.get("standoffs", [0, 1])) * len(training["seeds"])
+    per_method = 4 * len(training.get("standoffs", [0, 1])) * len(training["seeds"])
+    return [method for method in training_methods(config) for _ in range(per_method)]
 
 
 def folder_bytes(path: Path) -> int:
@@ -76,9 +92,9 @@ def folder_bytes(path: Path) -> int:
 
 
 def job_seconds(results: Path, stage: str) -> pd.Series:
-    """CPU seconds of each job of `stage`, by the benchmark file's name (the object)."""
+    """Seconds of each job of `stage`, by the benchmark file's name (the object)."""
     files = sorted((results / "benchmarks" / stage).glob("*.tsv"))
-    return pd.Series({f.stem: pd.read_csv(f, sep="\t")["cpu_time"].iloc[-1] for f in files},
+    return pd.Series({f.stem: pd.read_csv(f, sep="\t")["s"].iloc[-1] for f in files},
                      dtype=float)
 
 
@@ -111,12 +127,16 @@ def project(results: Path, measured: dict, target: dict, fixed: dict,
                "p90": seconds.quantile(0.9), "max": seconds.max(),
                "core-h measured": seconds.sum() / 3600, "work factor": factor}
         if stage == "train":
-            jobs = training_jobs(target)
+            # Methods differ tenfold (LambdaRank against the CNNs): each job is projected from
+            # the measured jobs of its method (benchmark files are named method_group_...),
+            # a method not measured from all of them.
+            by_method = seconds.groupby(seconds.index.str.split("_").str[0]).mean()
+            projected = pd.Series(training_jobs(target)).map(by_method).fillna(
+                seconds.mean()).to_numpy()
             # A training job's templates grow with the objects per group and each object's.
             upper = (len(target_kinds) / len(measured_kinds) * w_target["templates"]
                      / w_measured["templates"])
-            projected = np.full(jobs, seconds.mean())
-            row["core-h target, upper"] = seconds.mean() * upper * jobs / 3600
+            row["core-h target, if data-bound"] = projected.sum() * upper / 3600
             longest = seconds.max()
         else:
             f = fixed.get(stage, 0.0)
@@ -126,7 +146,7 @@ def project(results: Path, measured: dict, target: dict, fixed: dict,
         row.update({"jobs target": len(projected), "core-h target": projected.sum() / 3600,
                     "target s per job: median": np.median(projected),
                     "target longest": longest})
-        row.setdefault("core-h target, upper", row["core-h target"])
+        row.setdefault("core-h target, if data-bound", row["core-h target"])
         rows.append(row)
     table = pd.DataFrame(rows)
     disk = []
@@ -175,14 +195,14 @@ def main() -> None:
               f"{shown(args.results)}; "
               f"projected: {Path(target_path).name} ({n_target} objects).\n")
         print(table.to_markdown(index=False, floatfmt=".3g"))
-        low, high = table["core-h target"].sum(), table["core-h target, upper"].sum()
+        low, high = sorted(table[["core-h target", "core-h target, if data-bound"]].sum())
         data = table[table["stage"].isin(DATA_STAGES)]
         longest = data.loc[data["target longest"].idxmax()]
         print(f"\nProjected total: {low:.1f} to {high:.1f} core-hours (measured run: "
               f"{table['core-h measured'].sum():.2f}); data stages "
               f"{data['core-h target'].sum():.1f} core-hours, longest data job "
               f"{longest['target longest']:.0f} s ({longest['stage']}). The data stages spread "
-              f"over any number of cores; the {training_jobs(target)} training jobs bound the "
+              f"over any number of cores; the {len(training_jobs(target))} training jobs bound the "
               "wall time from below.\n")
         print(disk.to_markdown(index=False, floatfmt=".3g"))
         print(f"\nProjected disk: {disk['GB target'].sum():.0f} GB (measured run: "

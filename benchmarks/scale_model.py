@@ -75,16 +75,11 @@ DISK = {"meshes": "preprocess", "views": "render", "grasps": "grasps", "labels":
         "templates": "templates", "dataset": "templates"}
 
 
-def training_methods(config: dict) -> list:
-    """The methods a run of `config` trains, as the Snakefile resolves them."""
-    return config["training"]["methods"] or list(methods.registry())
-
-
 def training_jobs(config: dict) -> list:
     """The method of each training job of `config` (groups x stand-offs x seeds each)."""
     training = config["training"]
     per_method = 4 * len(training.get("standoffs", [0, 1])) * len(training["seeds"])
-    return [method for method in training_methods(config) for _ in range(per_method)]
+    return [method for method in methods.configured(training) for _ in range(per_method)]
 
 
 def folder_bytes(path: Path) -> int:
@@ -128,9 +123,10 @@ def project(results: Path, measured: dict, target: dict, fixed: dict,
                "core-h measured": seconds.sum() / 3600, "work factor": factor}
         if stage == "train":
             # Methods differ tenfold (LambdaRank against the CNNs): each job is projected from
-            # the measured jobs of its method (benchmark files are named method_group_...),
-            # a method not measured from all of them.
-            by_method = seconds.groupby(seconds.index.str.split("_").str[0]).mean()
+            # the measured jobs of its method, a method not measured from all of them. A
+            # benchmark file is {method}_{group}_standoff{s}_seed{n} (a method's name may
+            # hold "_", a group's not).
+            by_method = seconds.groupby(seconds.index.str.rsplit("_", n=3).str[0]).mean()
             projected = pd.Series(training_jobs(target)).map(by_method).fillna(
                 seconds.mean()).to_numpy()
             # A training job's templates grow with the objects per group and each object's.

@@ -37,6 +37,13 @@ def test_the_registry_holds_every_builtin_method_and_table_5s_rows():
         methods.get("nope")
 
 
+def test_configured_methods_are_the_named_ones_or_every_installed_one():
+    assert methods.configured({"methods": ["cnn", "forest"]}) == ["cnn", "forest"]
+    assert methods.configured({"methods": None}) == list(methods.registry())
+    with pytest.raises(methods.MethodError, match="nonesuch"):
+        methods.configured({"methods": ["cnn", "nonesuch"]})
+
+
 def test_listnet_loss_and_gradient_on_hand_computed_sets():
     # Set 0: positives at rows 0 and 2, a negative at row 1; set 1: two negatives.
     scores = torch.tensor([0.5, 0.0, -1.0, 0.5, -2.0], dtype=torch.float64, requires_grad=True)

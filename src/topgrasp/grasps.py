@@ -53,6 +53,8 @@ def face_areas_and_normals(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarra
     in trimesh's arithmetic (`area_faces`, `face_normals`), without importing trimesh."""
     edges = triangles[:, 1:] - triangles[:, :2]
     cross = np.cross(edges[:, 0], edges[:, 1])
+    # The two lengths of each cross product are summed two ways, as trimesh sums them, so
+    # that both agree with trimesh to the last bit.
     areas = np.sqrt((cross**2).sum(axis=1)) / 2.0
     norm = np.sqrt(np.dot(cross * cross, [1.0, 1.0, 1.0]))
     valid = norm > 100 * np.finfo(np.float64).resolution

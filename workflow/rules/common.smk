@@ -17,15 +17,10 @@ os.environ["PATH"] = os.pathsep.join([os.path.dirname(sys.executable), os.enviro
 try:
     OBJECTS = list_objects(config).set_index("object")
     REGISTRY = methods.registry()
+    # The methods to train: training.methods, or every installed one (topgrasp.methods).
+    METHODS = methods.configured(config["training"])
 except (ConfigError, methods.MethodError) as error:
     raise WorkflowError(f"config error: {error}") from None
-# The methods to train: training.methods, or every installed one (topgrasp.methods).
-METHODS = config["training"]["methods"] or list(REGISTRY)
-if set(METHODS) - set(REGISTRY):
-    raise WorkflowError(
-        f"config error: training.methods names {sorted(set(METHODS) - set(REGISTRY))}, "
-        f"which are not installed methods ({', '.join(REGISTRY)})"
-    )
 
 
 def stage_config(*keys):

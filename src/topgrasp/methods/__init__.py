@@ -78,6 +78,18 @@ def registry() -> dict[str, Method]:
     return methods
 
 
+def configured(training: dict) -> list[str]:
+    """The methods a run trains: `training.methods`, or every installed one when it is null.
+    Raises MethodError for a name that is not an installed method."""
+    installed = registry()
+    names = training["methods"] or list(installed)
+    unknown = sorted(set(names) - set(installed))
+    if unknown:
+        raise MethodError(f"training.methods names {unknown}, which are not installed methods "
+                          f"({', '.join(installed)})")
+    return names
+
+
 def get(name: str) -> Method:
     methods = registry()
     if name not in methods:

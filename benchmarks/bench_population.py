@@ -5,8 +5,7 @@ of `--grasps` of the object's grasps, K trials each with exactly the perturbatio
 simulate job draws, under two settings side by side:
 
 - before: the collision shape as decomposed (simulation.max_collision_pieces 0);
-- after: the shape bounded to `--max-pieces` pieces (default 8; the schema's default is 0,
-  off, so that existing labels stay as they are).
+- after: the shape bounded to `--max-pieces` pieces (default 8, the schema's default).
 
 Per object it prints trials per second, physics steps per trial, milliseconds per step,
 contacts per step (hand-object contact points after each step, on the first 8 grasps' trials),

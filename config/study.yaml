@@ -12,3 +12,7 @@ split:
 training:
   seeds: [0, 1, 2]
   standoffs: [0]
+simulation:
+  # The shapes as decomposed, as the study's figures in the README were made; the default
+  # bound (8 pieces) changes the labels of lego, mug and shape_sorter (docs/simulation.md).
+  max_collision_pieces: 0

@@ -177,8 +177,8 @@ properties:
                         description: Peak-to-peak travel (m) of the shake along the lift axis.}
       shake_frequency: {type: number, exclusiveMinimum: 0, default: 4.0, description: Shake frequency (Hz).}
       shake_cycles: {type: integer, minimum: 0, default: 2, description: Number of shake cycles.}
-      max_collision_pieces: {type: integer, minimum: 0, default: 0,
-                             description: "The object's collision shape in simulation: its V-HACD convex pieces merged down to at most this many (the two whose joint hull adds the least volume first); 0 (the default) = as decomposed. Bounds the contacts, hence the solver's work per step (docs/simulation.md); 8 makes lego's simulation 1.7x faster."}
+      max_collision_pieces: {type: integer, minimum: 0, default: 8,
+                             description: "The object's collision shape in simulation: its V-HACD convex pieces merged down to at most this many (the two whose joint hull adds the least volume first); 0 = as decomposed. Bounds the contacts, hence the solver's work per step (docs/simulation.md): lego's 42 pieces cost 1.7x more than 8."}
       check_interval: {type: integer, minimum: 1, default: 4,
                        description: Physics steps between contact and sanity checks.}
       max_speed: {type: number, exclusiveMinimum: 0, default: 10.0,

@@ -13,7 +13,7 @@ import torch
 
 from topgrasp import model_file
 from topgrasp.geometry import look_at
-from topgrasp.predict import depth_image, read_cloud, top_grasp
+from topgrasp.predict import depth_image, hypotheses, read_cloud, top_grasp
 
 MODEL = "models/{method}/{group}_standoff0_seed0.model"
 
@@ -39,6 +39,19 @@ def scene(smoke_runs, tmp_path_factory):
     assert catalog.loc[test["object"], "group"] == test["group"]
     return {"results": results, "group": test["group"], "cloud": cloud, "pose": pose,
             "depth": depth, "points": points}
+
+
+def test_given_normals_frame_the_hypotheses_instead_of_estimated_ones(config):
+    # A flat 5 x 5 cm patch seen from above: estimated normals point up; given ones are kept.
+    grid = np.linspace(-0.025, 0.025, 21)
+    points = np.stack([*np.meshgrid(grid, grid), np.zeros((21, 21))], axis=-1).reshape(-1, 3)
+    pose = look_at(np.array([[0.0, 0.0, 0.5]]), np.zeros(3))[0]
+    tilted = np.tile([0.0, np.sin(0.3), np.cos(0.3)], (len(points), 1))
+    for normals, expected in ((None, [0.0, 0.0, 1.0]), (tilted, tilted[0])):
+        table, view = hypotheses(points, pose, config, contact_points=5, normals=normals)
+        found = table[["normal_x", "normal_y", "normal_z"]].to_numpy()
+        np.testing.assert_allclose(found, np.tile(expected, (len(table), 1)), atol=1e-6)
+        np.testing.assert_allclose(view["normals"][:3], np.tile(expected, (3, 1)), atol=1e-6)
 
 
 @pytest.mark.slow

@@ -21,7 +21,7 @@ import pandas as pd
 from topgrasp import io, model_file
 from topgrasp.execute import perturbed_trials, success_metrics
 from topgrasp.predict import candidates, choose
-from topgrasp.render import render_views
+from topgrasp.render import mesh_normals, render_views
 from topgrasp.simulate import OUTCOMES, GraspSimulator
 from topgrasp.tracking import Logged
 
@@ -88,9 +88,12 @@ def no_candidate(models: list) -> list[dict]:
             for name in [info["method"] for _, info in models] + ["random"]]
 
 
-def object_loop(name: str, mesh, seed: int, models: list, config: dict) -> list[dict]:
+def object_loop(name: str, mesh, seed: int, models: list, config: dict,
+                mesh_frames: bool = False) -> list[dict]:
     """Every view's picks of one object, each executed; rows of COLUMNS (without the job's
-    keys)."""
+    keys). mesh_frames: the candidates' normals are the mesh's at the cloud's points
+    (render.mesh_normals), not estimated from the cloud: what deployment would do with
+    training's frames (benchmarks/bench_frames.py)."""
     views = unseen_views(f"{mesh}/mesh.obj", config, seed)
     trials, settings = config["execution"]["trials"], models[0][1]["settings"]
     rows = []
@@ -99,8 +102,10 @@ def object_loop(name: str, mesh, seed: int, models: list, config: dict) -> list[
             # As `topgrasp predict` reads a cloud file: float64 points.
             points = views["points"][views["view_offsets"][v]:views["view_offsets"][v + 1]]
             points = points.astype(np.float64)
+            normals = mesh_normals(f"{mesh}/mesh.obj", points, pose[:3, 3]) if mesh_frames else None
             try:
-                picks = picks_of_view(models, candidates(settings, points, pose), seed, v)
+                found = candidates(settings, points, pose, normals=normals)
+                picks = picks_of_view(models, found, seed, v)
             except ValueError:  # no candidate in this cloud
                 picks = no_candidate(models)
             for pick in picks:

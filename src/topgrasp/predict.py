@@ -62,13 +62,16 @@ def depth_image(points, pose, intrinsics, height: int, width: int) -> np.ndarray
     return depth.reshape(height, width)
 
 
-def hypotheses(points, pose, settings: dict, contact_points: int | None = None):
-    """(grasps table, views dict) for the cloud seen from `pose`, as the pipeline makes them."""
+def hypotheses(points, pose, settings: dict, contact_points: int | None = None,
+               normals: np.ndarray | None = None):
+    """(grasps table, views dict) for the cloud seen from `pose`, as the pipeline makes them;
+    `normals` (P,3): the points' normals, instead of estimating them from the cloud."""
     from topgrasp.render import estimate_normals, intrinsics
 
     camera, views, grasps = settings["camera"], settings["views"], settings["grasps"]
-    normals = estimate_normals(points, pose[:3, 3], views["normal_radius"],
-                               views["normal_max_nn"])
+    if normals is None:
+        normals = estimate_normals(points, pose[:3, 3], views["normal_radius"],
+                                   views["normal_max_nn"])
     chosen = farthest_points(points, contact_points or grasps["contact_points"])
     table = grasp_table(points[chosen], normals[chosen], grasps)
     K = intrinsics(camera)
@@ -102,10 +105,11 @@ class Candidates(NamedTuple):
 
 
 def candidates(settings: dict, points: np.ndarray, pose: np.ndarray,
-               contact_points: int | None = None) -> Candidates:
+               contact_points: int | None = None, normals: np.ndarray | None = None
+               ) -> Candidates:
     """The hypotheses of the cloud seen from `pose` with templates, made as in training with
-    a model file's data settings (`info["settings"]`)."""
-    grasps, view = hypotheses(points, pose, settings, contact_points)
+    a model file's data settings (`info["settings"]`); `normals` as in `hypotheses`."""
+    grasps, view = hypotheses(points, pose, settings, contact_points, normals)
     templates, index = object_templates("cloud", view, grasps, settings["templates"])
     keep = index["angle"].to_numpy(float) <= np.deg2rad(settings["sets"]["max_angle_deg"])
     if not keep.any():

@@ -252,6 +252,18 @@ def estimate_normals(points, eye, radius: float, max_nn: int):
     return np.asarray(cloud.normals)
 
 
+def mesh_normals(mesh, points, eye) -> np.ndarray:
+    """The normal (P,3) of the mesh triangle nearest each point, oriented toward `eye` as
+    estimate_normals orients its own: the frames a cloud would give with perfect normals (the
+    oracle of benchmarks/bench_frames.py)."""
+    scene = make_scene(load_mesh(mesh))
+    query = o3d.core.Tensor(np.ascontiguousarray(points, dtype=np.float32))
+    normals = scene.compute_closest_points(query)["primitive_normals"].numpy().astype(float)
+    away = np.einsum("ij,ij->i", normals, np.asarray(eye, dtype=float) - points) < 0
+    normals[away] *= -1
+    return normals
+
+
 def render_views(mesh, config: dict, rng: np.random.Generator, viewpoints=None):
     """The Views arrays of docs/data.md for a mesh (path or mesh object, object frame).
 

@@ -109,6 +109,20 @@ def environment(src: Path | None, spool: Path) -> dict:
     return env
 
 
+def extract(revision: str, folder: Path) -> Path:
+    """The package of a git revision, extracted to `folder`; returns its src folder."""
+    folder.mkdir(parents=True)
+    archive = subprocess.run(["git", "archive", revision, "src", "workflow/schemas"],
+                             cwd=ROOT, capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
+    return folder / "src"
+
+
+def merge_base() -> str:
+    return subprocess.run(["git", "merge-base", "HEAD", "main"], cwd=ROOT, capture_output=True,
+                          text=True, check=True).stdout.strip()
+
+
 def children_cpu() -> float:
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
     return usage.ru_utime + usage.ru_stime
@@ -145,18 +159,11 @@ def main() -> None:
                         "scale_model.py)")
     args = parser.parse_args()
     config = load_config_file(ROOT / "config" / "config.yaml")
-    before = args.before or subprocess.run(
-        ["git", "merge-base", "HEAD", "main"], cwd=ROOT, capture_output=True, text=True,
-        check=True).stdout.strip()
+    before = args.before or merge_base()
     load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="bench-startup-") as tmp:
         tmp = Path(tmp)
-        old = tmp / "before"
-        old.mkdir()
-        archive = subprocess.run(["git", "archive", before, "src", "workflow/schemas"],
-                                 cwd=ROOT, capture_output=True, check=True).stdout
-        subprocess.run(["tar", "-x", "-C", str(old)], input=archive, check=True)
-        versions = {"before": old / "src", "after": None}
+        versions = {"before": extract(before, tmp / "before"), "after": None}
         results = {}
         for name, src in versions.items():
             work = tmp / f"work-{name}"

@@ -19,11 +19,17 @@ All in CPU seconds of the job's process (torch on one thread: on an idle core CP
 time agree), so that other work on the machine does not enter the figures.
 
     python benchmarks/bench_train_cost.py [--group medium] [--data results/dataset]
+
+With `--before REV` it times each method's whole job instead, under that git revision and
+this checkout side by side (taking turns, best of `--repeat`), and checks that both kept the
+same scores.
 """
 
 import argparse
+import filecmp
 import functools
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -108,11 +114,56 @@ def method_config(config: dict, method: str) -> str:
                        "training": {k: training[k] for k in keys}}, sort_keys=True)
 
 
+def job_argv(config: dict, method: str, group: str, data: Path, out: Path) -> list:
+    """The train rule's command line (after `topgrasp`) for one job, its outputs in `out`."""
+    return ["train", "--config", method_config(config, method), "--rule", "train",
+            "--method", method, "--group", group, "--standoff", "0", "--seed", "0",
+            *[f"--{split}-{kind}={data.resolve() / f'{group}_{split}.{ext}'}"
+              for split in ("train", "test")
+              for kind, ext in (("templates", "npy"), ("index", "parquet"))],
+            "--model", f"{out}/model", "--metrics", f"{out}/metrics.json",
+            "--history", f"{out}/history.npz", "--scores", f"{out}/scores.parquet",
+            "--threads", "1"]
+
+
+def before_and_after(config: dict, args) -> None:
+    """Each method's whole job under `args.before` and this checkout, taking turns: CPU s,
+    best of `args.repeat`, and whether both kept the same scores (the model file holds the
+    job's own training time, so its bytes differ from run to run)."""
+    from bench_startup import children_cpu, environment, extract
+
+    print(f"whole job, CPU s, best of {args.repeat}; before = {args.before}; load average "
+          f"{os.getloadavg()[0]:.1f}")
+    with tempfile.TemporaryDirectory(prefix="bench-train-") as tmp:
+        tmp = Path(tmp)
+        versions = {"before": extract(args.before, tmp / "code"), "after": None}
+        for method in args.methods:
+            best = dict.fromkeys(versions, float("inf"))
+            for _ in range(args.repeat):
+                for name, src in versions.items():
+                    out = tmp / name / method
+                    out.mkdir(parents=True, exist_ok=True)
+                    start = children_cpu()
+                    subprocess.run([sys.executable, "-m", "topgrasp.cli",
+                                    *job_argv(config, method, args.group, args.data, out)],
+                                   env=environment(src, tmp / f"spool-{name}"), cwd=tmp,
+                                   check=True, stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.DEVNULL)
+                    best[name] = min(best[name], children_cpu() - start)
+            same = filecmp.cmp(tmp / "before" / method / "scores.parquet",
+                               tmp / "after" / method / "scores.parquet", shallow=False)
+            print(f"{method:12s} before {best['before']:7.2f}  after {best['after']:7.2f}  "
+                  f"ratio {best['before'] / best['after']:.2f}x  same scores: {same}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--group", default="medium")
     parser.add_argument("--data", type=Path, default=ROOT / "results" / "dataset")
     parser.add_argument("--methods", nargs="+", default=["cnn", "ranking"])
+    parser.add_argument("--before", help="a git revision: compare its whole jobs with this "
+                        "checkout's instead of timing the parts")
+    parser.add_argument("--repeat", type=int, default=3, help="with --before: best of these")
     args = parser.parse_args()
     if not (args.data / "stats.csv").exists():
         print(f"no training arrays in {args.data}: run `snakemake -j2 all` first")
@@ -123,19 +174,14 @@ def main() -> None:
     print(f"one training job per method: group {args.group}, stand-off 0, seed 0, "
           f"{config['training']['cv_folds']} cross-validation models + the final one, "
           f"1 thread; data {args.data}")
+    if args.before:
+        before_and_after(config, args)
+        return
     print(f"{'part':12s} " + " ".join(f"{m:>16s}" for m in args.methods))
     results = {}
     for method in args.methods:
         with tempfile.TemporaryDirectory(prefix="bench-train-") as tmp:
-            argv = ["train", "--config", method_config(config, method), "--rule", "train",
-                    "--method", method,
-                    "--group", args.group, "--standoff", "0", "--seed", "0",
-                    *[f"--{split}-{kind}={args.data.resolve() / f'{args.group}_{split}.{ext}'}"
-                      for split in ("train", "test")
-                      for kind, ext in (("templates", "npy"), ("index", "parquet"))],
-                    "--model", f"{tmp}/model", "--metrics", f"{tmp}/metrics.json",
-                    "--history", f"{tmp}/history.npz", "--scores", f"{tmp}/scores.parquet",
-                    "--threads", "1"]
+            argv = job_argv(config, method, args.group, args.data, Path(tmp))
             out = Path(tmp) / "timings.json"
             code = (f"import sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); "
                     f"import bench_train_cost as b; from pathlib import Path; "

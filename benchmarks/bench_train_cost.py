@@ -128,8 +128,8 @@ def job_argv(config: dict, method: str, group: str, data: Path, out: Path) -> li
 
 def before_and_after(config: dict, args) -> None:
     """Each method's whole job under `args.before` and this checkout, taking turns: CPU s,
-    best of `args.repeat`, and whether both kept the same scores (the model file holds the
-    job's own training time, so its bytes differ from run to run)."""
+    best of `args.repeat`, and whether both kept the same scores (a forest's model file holds
+    a skops archive, stamped with the time it was written: its bytes differ run to run)."""
     from bench_startup import children_cpu, environment, extract
 
     print(f"whole job, CPU s, best of {args.repeat}; before = {args.before}; load average "

@@ -14,7 +14,8 @@ projected to all its grasps (set-up + loop x all / sampled), all in CPU seconds 
 benchmark's process, so that other work on the machine does not enter the figures (pybullet
 steps on one thread: on an idle core CPU and wall time agree). Then the distribution of the
 projected per-object times (median, 90th percentile, max / median) and the total, before and
-after, with their targets; and, on the five slowest objects (before), how often each
+after, with their targets, and how much of the trials' time comes after a grasp's label is
+already decided by its earlier trials; and, on the five slowest objects (before), how often each
 setting's labels (p > labels.threshold) agree with the careful setting's (bench_simulate.CAREFUL,
 shape as decomposed). bench_simulate.py does the same on the reference scene (the duck).
 
@@ -85,14 +86,31 @@ def measure(urdf: Path, poses: list, config: dict, contact_trials: int) -> dict:
     start = time.process_time()
     with GraspSimulator(urdf, config) as sim:
         setup = time.process_time() - start
-        start = time.process_time()
-        results = [sim.trial(*pose) for pose in poses]
-        loop = time.process_time() - start
+        results, times = [], []
+        for pose in poses:
+            start = time.process_time()
+            results.append(sim.trial(*pose))
+            times.append(time.process_time() - start)
         contacts = contacts_per_step(sim, poses[:contact_trials])
     steps = np.array([r[1] for r in results])
     success = np.array([r[0] == "success" for r in results])
-    return {"setup": setup, "loop": loop, "steps": steps, "success": success,
+    return {"setup": setup, "loop": sum(times), "times": np.array(times), "steps": steps,
+            "success": success, "failed": np.array([r[0] not in ("success", "invalid")
+                                                    for r in results]),
             "contacts": contacts}
+
+
+def decided_share(run: dict, trials: int, threshold: float) -> float:
+    """Share of the trials' time spent after a grasp's label (p > threshold) is already
+    decided by its earlier trials (invalid ones counted as neither): what stopping there
+    would save. It would keep every label but not p, and tie the trials to the threshold."""
+    success, failed = (run[k].reshape(-1, trials) for k in ("success", "failed"))
+    times = run["times"].reshape(-1, trials)
+    successes_before = np.cumsum(success, 1) - success
+    failures_before = np.cumsum(failed, 1) - failed
+    decided = ((successes_before > threshold * trials)
+               | (trials - failures_before <= threshold * trials))
+    return float(times[decided].sum() / times.sum()) if times.sum() else 0.0
 
 
 def settings(config: dict, **simulation) -> dict:
@@ -164,7 +182,7 @@ def main() -> None:
         rows.append({"object": row.object, "group": row.group, "source": row.source,
                      "pieces": pieces, "steps": b["steps"].mean(),
                      "success": b["success"].mean(), "before": job["before"],
-                     "after": job["after"]})
+                     "after": job["after"], "decided": decided_share(a, trials, threshold)})
         ms = [1e3 * r["loop"] / r["steps"].sum() if r["steps"].sum() else np.nan
               for r in (b, a)]
         print(f"{row.object:14s} {row.group:8s} {pieces:3d}>{after_pieces:<3d} "
@@ -181,6 +199,10 @@ def main() -> None:
           "(target <= 4)")
     print(f"  total before / after: {table['before'].sum() / table['after'].sum():.2f}x   "
           "(target >= 2)")
+    decided = (table["decided"] * table["after"]).sum() / table["after"].sum()
+    print(f"  after, time on trials whose grasp's label is already decided: {decided:.0%} "
+          f"(objects {table['decided'].min():.0%} to {table['decided'].max():.0%}; on the "
+          f"slowest five {table.loc[table['after'].nlargest(5).index, 'decided'].mean():.0%})")
     corr = np.corrcoef(table["steps"], table["before"])[0, 1]
     print(f"  correlation of job time with steps per trial {corr:.2f}, with success share "
           f"{np.corrcoef(table['success'], table['before'])[0, 1]:.2f}, with pieces "

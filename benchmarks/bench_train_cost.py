@@ -83,7 +83,7 @@ def job(argv: list, out: Path) -> None:
         (train.Split, "__init__", "data"), (train.Split, "subset", "data"),
         (training, "batch", "data"),
         (models.GraspCNN, "forward", "forward"), (torch.Tensor, "backward", "backward"),
-        (training.Adam, "step", "optimizer"),
+        (torch.optim.Adam, "step", "optimizer"),
         (ranking.TopRankSampler, "sample", "sampler"),
         (ranking.TopRankSampler, "update", "sampler"), (training, "eq7_loss", "sampler"),
         (models, "predict", "scoring"), (train, "choose_threshold", "scoring"),

@@ -39,49 +39,13 @@ def _setup(model: torch.nn.Module, seed: int, device) -> torch.device:
     return device
 
 
-class Adam:
-    """torch.optim.Adam as the training loops use it (L2 weight decay added to the gradient,
-    no amsgrad): the same operations in the same order as its single-tensor update, so the
-    same bits (tests/test_training.py). torch.optim is not used because its first optimizer
-    imports torch._dynamo, about 1 s of every CNN training job's start-up."""
-
-    def __init__(self, params, lr: float, weight_decay: float, betas=(0.9, 0.999),
-                 eps: float = 1e-8):
-        self.params = [param for param in params if param.requires_grad]
-        self.lr, self.weight_decay, self.eps = lr, weight_decay, eps
-        self.beta1, self.beta2 = betas
-        self.state = {}  # param -> [updates, first moment, second moment]
-
-    def zero_grad(self) -> None:
-        for param in self.params:
-            param.grad = None
-
-    @torch.no_grad()
-    def step(self) -> None:
-        for param in self.params:
-            if param.grad is None:  # no gradient this step: not updated, as in torch
-                continue
-            state = self.state.setdefault(
-                param, [0, torch.zeros_like(param), torch.zeros_like(param)])
-            state[0] += 1
-            steps, first, second = float(state[0]), state[1], state[2]
-            grad = param.grad
-            if self.weight_decay != 0:
-                grad = grad.add(param, alpha=self.weight_decay)
-            first.lerp_(grad, 1 - self.beta1)
-            second.mul_(self.beta2).addcmul_(grad, grad, value=1 - self.beta2)
-            step_size = self.lr / (1 - self.beta1**steps)
-            denominator = (second.sqrt() / (1 - self.beta2**steps) ** 0.5).add_(self.eps)
-            param.addcdiv_(first, denominator, value=-step_size)
-
-
 def _train(model: torch.nn.Module, steps: int, name: str, step: Callable, lr: float,
            weight_decay: float, seed: int, device, log: Callable | None,
            log_every: int) -> dict:
     """The loop every objective shares. `step(k, device)` computes step k's loss and its
     gradient (backward) and returns that step's history entries, e.g. {"loss": 0.3}."""
     device = _setup(model, seed, device)
-    optimizer = Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
+    optimizer = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
     history = {}
     # Steps 1..steps, with a progress bar in the job's log (stderr), at most every 10 s.
     for k in tqdm(range(1, steps + 1), desc=name, unit="step", file=sys.stderr, mininterval=10):

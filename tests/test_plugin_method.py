@@ -63,7 +63,8 @@ def test_a_plugin_method_goes_through_the_dag_to_the_tables(smoke_runs, plugin, 
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(plugin),
                                                       os.environ.get("PYTHONPATH", "")]))
     config = write_config(tmp_path / "config.yaml",
-                          training={**_smoke_training(), "methods": ["ranking", "brightest"]})
+                          training={**_smoke_training(), "methods": ["ranking", "brightest"],
+                                    "standoffs": [0]})
     result = snakemake(workdir, "-j2", "all", configfile=config)
     assert "rule preprocess" not in result.stdout  # the data were kept
     results = workdir / "results"

@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 import trimesh
-from helpers import flat_mesh, nan_mesh, random_bytes, snakemake, soup_mesh
+import yaml
+from helpers import ROOT, flat_mesh, nan_mesh, random_bytes, snakemake, soup_mesh, write_config
 
 from topgrasp import io
 
@@ -39,7 +40,12 @@ def run_on(tmp_path_factory, meshes: dict, *targets):
     for name, make in meshes.items():
         make(folder / name)
     workdir = tmp_path_factory.mktemp("run")
-    snakemake(workdir, "-j2", *targets, "--config", f"mesh_dir={folder}")
+    # The smoke config, training only what Table 5 needs (the paper's three methods at
+    # stand-off 0): this file tests the meshes; the smoke runs test every method.
+    training = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())["training"]
+    config = write_config(workdir / "config.yaml", training={
+        **training, "methods": ["forest", "cnn", "ranking"], "standoffs": [0]})
+    snakemake(workdir, "-j2", *targets, "--config", f"mesh_dir={folder}", configfile=config)
     assert not list(workdir.rglob("PWNED")) and not list(folder.parent.rglob("PWNED"))
     return workdir / "results"
 

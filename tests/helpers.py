@@ -17,28 +17,14 @@ SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
 DATA_FILES = ["results/catalog.csv", "results/grasps/*.parquet", "results/robustness/*.parquet"]
 
 
-def snakemake_command(workdir, *args, configfile=ROOT / "config" / "smoke.yaml") -> list:
-    # --configfile takes several files: it goes last, or it would swallow the target.
-    return [*SNAKEMAKE, "--directory", str(workdir), *args, "--configfile", str(configfile)]
-
-
 def snakemake(workdir, *args, configfile=ROOT / "config" / "smoke.yaml", check=True):
-    command = snakemake_command(workdir, *args, configfile=configfile)
+    # --configfile takes several files: it goes last, or it would swallow the target.
+    command = [*SNAKEMAKE, "--directory", str(workdir), *args, "--configfile", str(configfile)]
     # Generous: a loaded machine runs the smoke DAG (48 training jobs) several times slower.
     result = subprocess.run(command, capture_output=True, text=True, timeout=2400)
     if check and result.returncode != 0:
         raise AssertionError(f"snakemake failed:\n{result.stdout[-3000:]}\n{result.stderr[-3000:]}")
     return result
-
-
-def snakemake_side_by_side(workdirs, *args) -> None:
-    """`snakemake ARGS` in each of `workdirs` at once (smoke config); fails if any does."""
-    jobs = [subprocess.Popen(snakemake_command(workdir, *args), stdout=subprocess.PIPE,
-                             stderr=subprocess.STDOUT, text=True) for workdir in workdirs]
-    outputs = [job.communicate(timeout=2400)[0] for job in jobs]
-    for job, output in zip(jobs, outputs, strict=True):
-        if job.returncode != 0:
-            raise AssertionError(f"snakemake failed:\n{output[-6000:]}")
 
 
 def write_config(path, **overrides):

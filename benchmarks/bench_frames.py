@@ -30,7 +30,7 @@ from topgrasp.closed_loop import object_loop, unseen_views
 from topgrasp.config import load_config_file
 from topgrasp.evaluate import summarize_metrics
 from topgrasp.intervals import percentile_interval
-from topgrasp.render import estimate_normals, mesh_normals
+from topgrasp.render import estimate_normals, load_mesh, make_scene, mesh_normals
 from topgrasp.sources import list_objects
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,6 +52,7 @@ def normal_angles(results, config, name, seed) -> np.ndarray:
     """Degrees between the estimated and the mesh normal at every point of the unseen views."""
     mesh = f"{results}/meshes/{name}/mesh.obj"
     views, settings = unseen_views(mesh, config, seed), config["views"]
+    scene = make_scene(load_mesh(mesh))
     angles = []
     for v, pose in enumerate(views["camera_poses"]):
         points = views["points"][views["view_offsets"][v]:views["view_offsets"][v + 1]]
@@ -59,7 +60,7 @@ def normal_angles(results, config, name, seed) -> np.ndarray:
         eye = pose[:3, 3]
         cloud = estimate_normals(points, eye, settings["normal_radius"],
                                  settings["normal_max_nn"])
-        cosine = np.einsum("ij,ij->i", cloud, mesh_normals(mesh, points, eye))
+        cosine = np.einsum("ij,ij->i", cloud, mesh_normals(scene, points, eye))
         angles.append(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0))))
     return np.concatenate(angles) if angles else np.zeros(0)
 
@@ -84,8 +85,7 @@ def main() -> None:
     table = pd.DataFrame(rows)
 
     evaluation = config["evaluation"]
-    _, samples_of = summarize_metrics(table, ["success_rate"], evaluation,
-                                            config["seed"])
+    _, samples_of = summarize_metrics(table, ["success_rate"], evaluation, config["seed"])
     lines = []
     for (group, _), samples in sorted(samples_of.items()):
         for method in [*args.methods, "random"]:
@@ -95,9 +95,8 @@ def main() -> None:
             lines.append({"group": group, "method": method, "cloud": cloud[0],
                           "mesh": mesh[0], "mesh - cloud": mesh[0] - cloud[0],
                           "low": low, "high": high})
-    picks = table.groupby("method")["trials"].sum()
     print(f"{args.results}: {table['set'].nunique()} unseen views of {len(test)} test objects, "
-          f"{len(table)} picks, {int(picks.sum())} trials (training seed {args.seed}, "
+          f"{len(table)} picks, {int(table['trials'].sum())} trials (training seed {args.seed}, "
           f"stand-off 0); interval: {evaluation['confidence']:.0%} bootstrap over objects")
     print(pd.DataFrame(lines).to_string(index=False, float_format="{:.3f}".format))
     for group, names in test.groupby("group")["object"]:

@@ -118,11 +118,6 @@ def extract(revision: str, folder: Path) -> Path:
     return folder / "src"
 
 
-def merge_base() -> str:
-    return subprocess.run(["git", "merge-base", "HEAD", "main"], cwd=ROOT, capture_output=True,
-                          text=True, check=True).stdout.strip()
-
-
 def children_cpu() -> float:
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
     return usage.ru_utime + usage.ru_stime
@@ -159,7 +154,9 @@ def main() -> None:
                         "scale_model.py)")
     args = parser.parse_args()
     config = load_config_file(ROOT / "config" / "config.yaml")
-    before = args.before or merge_base()
+    before = args.before or subprocess.run(
+        ["git", "merge-base", "HEAD", "main"], cwd=ROOT, capture_output=True, text=True,
+        check=True).stdout.strip()
     load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="bench-startup-") as tmp:
         tmp = Path(tmp)

@@ -67,9 +67,9 @@ def test_box_face_head_on(tmp_path):
     normals = render.estimate_normals(points, pose[:3, 3], radius=0.01, max_nn=30)
     np.testing.assert_allclose(normals, np.tile([0.0, 0.0, 1.0], (len(points), 1)), atol=1e-4)
     # The mesh's own normal at each point, turned toward the eye (an eye below: downward).
-    up = np.tile([0.0, 0.0, 1.0], (len(points), 1))
-    np.testing.assert_allclose(render.mesh_normals(mesh, points, pose[:3, 3]), up, atol=1e-6)
-    np.testing.assert_allclose(render.mesh_normals(mesh, points, [0, 0, -1]), -up, atol=1e-6)
+    up, scene = np.tile([0.0, 0.0, 1.0], (len(points), 1)), render.make_scene(mesh)
+    np.testing.assert_allclose(render.mesh_normals(scene, points, pose[:3, 3]), up, atol=1e-6)
+    np.testing.assert_allclose(render.mesh_normals(scene, points, [0, 0, -1]), -up, atol=1e-6)
 
 
 def test_sphere_matches_analytic_intersection():

@@ -21,7 +21,7 @@ import pandas as pd
 from topgrasp import io, model_file
 from topgrasp.execute import perturbed_trials, success_metrics
 from topgrasp.predict import candidates, choose
-from topgrasp.render import mesh_normals, render_views
+from topgrasp.render import load_mesh, make_scene, mesh_normals, render_views
 from topgrasp.simulate import OUTCOMES, GraspSimulator
 from topgrasp.tracking import Logged
 
@@ -96,13 +96,14 @@ def object_loop(name: str, mesh, seed: int, models: list, config: dict,
     training's frames (benchmarks/bench_frames.py)."""
     views = unseen_views(f"{mesh}/mesh.obj", config, seed)
     trials, settings = config["execution"]["trials"], models[0][1]["settings"]
+    scene = make_scene(load_mesh(f"{mesh}/mesh.obj")) if mesh_frames else None
     rows = []
     with GraspSimulator(f"{mesh}/object.urdf", config) as sim:
         for v, pose in enumerate(views["camera_poses"]):
             # As `topgrasp predict` reads a cloud file: float64 points.
             points = views["points"][views["view_offsets"][v]:views["view_offsets"][v + 1]]
             points = points.astype(np.float64)
-            normals = mesh_normals(f"{mesh}/mesh.obj", points, pose[:3, 3]) if mesh_frames else None
+            normals = mesh_normals(scene, points, pose[:3, 3]) if mesh_frames else None
             try:
                 found = candidates(settings, points, pose, normals=normals)
                 picks = picks_of_view(models, found, seed, v)

@@ -252,11 +252,10 @@ def estimate_normals(points, eye, radius: float, max_nn: int):
     return np.asarray(cloud.normals)
 
 
-def mesh_normals(mesh, points, eye) -> np.ndarray:
-    """The normal (P,3) of the mesh triangle nearest each point, oriented toward `eye` as
-    estimate_normals orients its own: the frames a cloud would give with perfect normals (the
-    oracle of benchmarks/bench_frames.py)."""
-    scene = make_scene(load_mesh(mesh))
+def mesh_normals(scene, points, eye) -> np.ndarray:
+    """The normal (P,3) of the triangle of `scene` (make_scene) nearest each point, oriented
+    toward `eye` as estimate_normals orients its own: the frames a cloud would give with
+    perfect normals (the oracle of benchmarks/bench_frames.py)."""
     query = o3d.core.Tensor(np.ascontiguousarray(points, dtype=np.float32))
     normals = scene.compute_closest_points(query)["primitive_normals"].numpy().astype(float)
     away = np.einsum("ij,ij->i", normals, np.asarray(eye, dtype=float) - points) < 0

@@ -6,6 +6,7 @@ from topgrasp import intervals
 from topgrasp.evaluate import (
     choose_threshold,
     correct_sets,
+    natural_threshold,
     object_folds,
     per_set,
     score_file_sets,
@@ -14,7 +15,7 @@ from topgrasp.evaluate import (
     top1_accuracy,
 )
 from topgrasp.methods.forest import ProbeForest
-from topgrasp.tables import markdown, metrics_table, table5
+from topgrasp.tables import markdown, metrics_table, protocols_table, table5
 
 # Three sets: 0 has its positive on top, 1 has no positive, 2 has a negative on top of a
 # positive (never correct: predicted positive is wrong, predicted negative misses a positive).
@@ -141,7 +142,10 @@ def evaluated_sets(values: dict) -> pd.DataFrame:
                          "split": "test", "set": f"o{k // 2}/{k}", "object": f"o{k // 2}",
                          "top1": correct, "top1_with_positive": correct, "top_p": 0.5,
                          "oracle_p": 1.0, "random_p": 0.3, "always_negative": 0.25,
-                         "has_positive": 0.75, "precision_at_1": correct})
+                         "has_positive": 0.75, "precision_at_1": correct,
+                         "predicted_positive": 1.0, "top1_best_tau": correct,
+                         "top1_natural": correct, "predicted_positive_natural": 1.0,
+                         "top_score": float(correct), "top_y": 1 if correct else -1})
     return pd.DataFrame(rows)
 
 
@@ -151,7 +155,8 @@ def test_paired_difference_is_the_difference_of_means_without_resampling():
     summary, differences = summarize(sets, settings, seed=0)
     top1 = summary[summary["metric"] == "top1"].set_index("method")["value"]
     assert top1.to_dict() == {"cnn": 0.25, "forest": 0.5, "ranking": 0.75}
-    (row,) = differences.itertuples()
+    assert sorted(differences["protocol"]) == ["cross-validated", "natural"]
+    (row,) = differences[differences["protocol"] == "cross-validated"].itertuples()
     assert row.baseline == "forest" and row.difference == pytest.approx(0.25)
     weights = np.ones((1, 2))  # the sample itself: a paired difference of the means
     objects = np.array(["o0", "o1"])
@@ -171,11 +176,12 @@ def test_paired_interval_cancels_what_objects_share():
             for pair in range(3) for k, v in enumerate(sets)]
     sets = pd.DataFrame(rows)
     for column in ("top1_with_positive", "top_p", "oracle_p", "random_p", "always_negative",
-                   "has_positive", "precision_at_1"):
+                   "has_positive", "precision_at_1", "predicted_positive", "top1_best_tau",
+                   "top1_natural", "predicted_positive_natural", "top_score", "top_y"):
         sets[column] = 0.0
     summary, differences = summarize(sets, {"bootstrap": 2000, "confidence": 0.95,
                                             "precision_at": 1}, seed=0)
-    (row,) = differences.itertuples()
+    (row,) = differences[differences["protocol"] == "cross-validated"].itertuples()
     assert row.low == pytest.approx(1 / 3) and row.high == pytest.approx(1 / 3)
     assert row.verdict == "above 0"
     ours = summary[(summary["method"] == "ranking") & (summary["metric"] == "top1")].iloc[0]
@@ -216,3 +222,94 @@ def test_table5_and_metrics_table_show_intervals_and_the_data_rows():
     table = metrics_table(summary, max_k=1).set_index(["group", "method"])
     assert table.loc[("small", "oracle"), "mean p of the pick"] == "1.00 [1.00, 1.00]"
     assert table.loc[("small", "OURS"), "P@1"].startswith("0.75")
+
+
+def kept(method, scores, sets, y, objects=None, split="test"):
+    """Kept-score rows of one job for hand-made sets."""
+    n = len(scores)
+    return pd.DataFrame({"method": method, "group": "small", "standoff": 0, "seed": 0,
+                         "split": split, "set": sets, "grasp_id": range(n), "y": y,
+                         "object": objects if objects is not None else sets,
+                         "p": (np.asarray(y) > 0).astype(float), "score": scores,
+                         "fold": -1})
+
+
+def test_best_test_tau_bounds_top1_at_every_threshold(rng):
+    for _ in range(10):
+        n = 80
+        rows = kept("ranking", rng.normal(size=n), rng.integers(0, 15, n),
+                    rng.choice([-1, 1], n, p=[0.8, 0.2]))
+        bound = per_set(rows, threshold=0.0, max_k=1)["top1_best_tau"].mean()
+        summary = set_summary(rows["score"], rows["set"], rows["y"])
+        for tau in np.append(rows["score"].to_numpy(), [-np.inf, np.inf]):
+            assert bound >= correct_sets(summary, tau).mean() - 1e-12
+
+
+def test_natural_threshold_is_the_classifiers_own_cut_and_cv_tau_elsewhere():
+    # Set a: positive on top (score 0.4); set b: no positive, top 0.2. τ = 0.3 gets both
+    # right; a classifier's logit cut 0 calls both positive; a forest's 0.5 calls both
+    # negative.
+    scores, sets, y = [0.4, -1.0, 0.2, -2.0], ["a", "a", "b", "b"], [1, -1, -1, -1]
+    by_method = {m: per_set(kept(m, scores, sets, y), 0.3, 1, natural_threshold(m))
+                 for m in ("cnn", "forest", "ranking")}
+    assert by_method["cnn"]["top1_natural"].tolist() == [1.0, 0.0]
+    assert by_method["cnn"]["predicted_positive_natural"].tolist() == [1.0, 1.0]
+    assert by_method["forest"]["top1_natural"].tolist() == [0.0, 1.0]
+    ours = by_method["ranking"]
+    assert ours["top1_natural"].tolist() == ours["top1"].tolist() == [1.0, 1.0]
+    assert ours["predicted_positive"].tolist() == [1.0, 0.0]
+
+
+def decision_auroc(scores, sets, y):
+    settings = {"bootstrap": 200, "confidence": 0.95, "precision_at": 1}
+    rows = kept("ranking", scores, sets, y, objects=[s[0] for s in sets])
+    table = score_file_sets(pd.concat([rows.assign(split="train"), rows]), 1)
+    summary, _ = summarize(table, settings, seed=0)
+    return summary[summary["metric"] == "decision_auroc"].iloc[0]
+
+
+def test_decision_auroc_by_hand():
+    # Sets a1, a2 pick a positive, b1, b2 hold none, c1 misses its positive (left out).
+    sets = ["a1", "a1", "a2", "a2", "b1", "b2", "c1", "c1"]
+    y = [1, -1, 1, -1, -1, -1, -1, 1]
+    separated = decision_auroc([0.9, 0.1, 0.8, 0.0, 0.3, 0.2, 0.95, 0.5], sets, y)
+    assert separated.value == 1.0 and separated.low == separated.high == 1.0
+    identical = decision_auroc([0.5, 0.1, 0.5, 0.0, 0.5, 0.5, 0.5, 0.4], sets, y)
+    assert identical.value == 0.5
+    reversed_ = decision_auroc([0.2, 0.1, 0.3, 0.0, 0.8, 0.9, 0.95, 0.5], sets, y)
+    assert reversed_.value == 0.0
+
+
+def test_resampled_auroc_is_the_weighted_auroc_of_each_resample(rng):
+    from sklearn.metrics import roc_auc_score
+
+    objects = rng.integers(0, 6, 40)
+    scores = rng.integers(0, 5, 40).astype(float)  # ties too
+    positive = rng.random(40) < 0.5
+    negative = ~positive & (rng.random(40) < 0.8)
+    weights = intervals.object_weights(6, 5, seed=1)
+    point, again = intervals.resampled_auroc(scores, objects, positive, negative, weights)
+    keep = positive | negative
+    assert point == pytest.approx(roc_auc_score(positive[keep], scores[keep]))
+    for b in range(5):
+        w = weights[b, objects][keep]
+        if (w * positive[keep]).sum() and (w * ~positive[keep]).sum():
+            assert again[b] == pytest.approx(
+                roc_auc_score(positive[keep], scores[keep], sample_weight=w))
+
+
+def test_protocols_table_shows_both_readings_with_predicted_shares():
+    sets = evaluated_sets({"ranking": [1, 1, 1, 0], "cnn": [1, 0, 0, 0], "forest": [1, 1, 0, 0]})
+    sets.loc[sets["method"] == "cnn", "top1_natural"] = 0.0
+    summary, differences = summarize(sets, {"bootstrap": 200, "confidence": 0.95,
+                                            "precision_at": 1}, seed=0)
+    frame = protocols_table(summary, differences, standoff=0)
+    assert list(frame.index) == [
+        "(a) Forest, τ cross-validated", "(a) CNN, τ cross-validated",
+        "(a) OURS, τ cross-validated", "(a) OURS − best baseline",
+        "(b) Forest, natural threshold", "(b) CNN, natural threshold",
+        "(b) OURS, τ cross-validated", "(b) OURS − best baseline",
+        "always negative", "sets with a positive"]
+    assert frame.loc["(b) CNN, natural threshold", "Small"].startswith("0.00 [")
+    assert frame.loc["(a) CNN, τ cross-validated", "Small"].endswith(", 100% predicted positive")
+    assert frame.loc["(b) OURS − best baseline", "Small"].startswith("+0.25 [")

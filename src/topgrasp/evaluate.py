@@ -10,6 +10,12 @@ Beside top-1, per test set: top-1 on the sets that hold a positive, the robustne
 top-ranked grasp (with the set's best p, an oracle, and its mean p, a random pick), and
 precision@k (the share of positives among the k top-ranked). Each metric is a mean over sets,
 averaged over seeds, with a bootstrap interval over test objects (topgrasp.intervals).
+
+The decision diagnostics take the τ decision apart from the pick: the share of sets predicted
+positive; top-1 at the τ best on the test sets themselves (an upper bound, not a result);
+top-1 at the method's natural threshold (the paper's possible protocol, `protocols` in the
+report); the decision AUROC (does the top score tell the sets whose pick is positive from
+those without a positive?); and cv_top1, top-1 of the training objects' out-of-fold scores.
 docs/learning.md defines every column."""
 
 import json
@@ -17,12 +23,17 @@ import json
 import numpy as np
 import pandas as pd
 
-from topgrasp import intervals, io, tracking
+from topgrasp import intervals, io, methods, tracking
 from topgrasp.methods import BASELINES, OURS
 
 # Per-set columns that are averaged into metrics; precision@k columns are added by k.
 SET_METRICS = ("top1", "top1_with_positive", "top_p", "oracle_p", "random_p",
-               "always_negative", "has_positive")
+               "always_negative", "has_positive", "predicted_positive", "top1_best_tau",
+               "top1_natural", "predicted_positive_natural")
+# The two readings of the paper's threshold protocol (docs/learning.md): τ by
+# cross-validation for every method (the headline), or each baseline at its natural threshold.
+PROTOCOLS = {"cross-validated": "top1", "natural": "top1_natural"}
+HEADLINE = "cross-validated"
 
 
 def ranked(scores, set_id, y) -> pd.DataFrame:
@@ -47,8 +58,14 @@ def set_summary(scores, set_id, y) -> pd.DataFrame:
 
 
 def correct_sets(summary: pd.DataFrame, threshold: float) -> np.ndarray:
-    predicted = summary["score"].to_numpy() > threshold
-    return np.where(predicted, summary["top_positive"], ~summary["has_positive"])
+    return decide(summary["score"], summary["top_positive"], summary["has_positive"],
+                  threshold)[1]
+
+
+def decide(top_score, top_positive, has_positive, threshold: float):
+    """Per set: (predicted positive, top-1 correct) at threshold τ."""
+    predicted = np.asarray(top_score) > threshold
+    return predicted, np.where(predicted, top_positive, ~np.asarray(has_positive))
 
 
 def top1_accuracy(scores, set_id, y, threshold: float) -> float:
@@ -87,10 +104,13 @@ def object_folds(objects, folds: int, seed: int) -> np.ndarray:
     return np.array([fold_of[o] for o in objects])
 
 
-def per_set(rows: pd.DataFrame, threshold: float, max_k: int) -> pd.DataFrame:
+def per_set(rows: pd.DataFrame, threshold: float, max_k: int,
+            natural: float | None = None) -> pd.DataFrame:
     """One row per set of `rows` (columns set, object, grasp_id, score, y, p): its object,
-    size, top-ranked grasp and every per-set metric at threshold τ. A grasp without a valid
-    trial (p NaN) counts as p = 0, as binarize counts it negative."""
+    size, top-ranked grasp and every per-set metric at threshold τ; and the decision
+    diagnostics: top-1 at the τ best on these very sets (an upper bound), and the decision at
+    the `natural` threshold (τ where the method has none). A grasp without a valid trial
+    (p NaN) counts as p = 0, as binarize counts it negative."""
     table = ranked(rows["score"], rows["set"], rows["y"])
     table["rank"] = table.groupby("set", sort=False).cumcount()
     for column in ("object", "grasp_id", "p"):
@@ -104,8 +124,13 @@ def per_set(rows: pd.DataFrame, threshold: float, max_k: int) -> pd.DataFrame:
                         "top_grasp": top["grasp_id"], "top_score": top["score"],
                         "top_y": top["y"], "top_p": top["p"], "oracle_p": sets["p"].max(),
                         "random_p": sets["p"].mean(), "has_positive": sets["positive"].any()})
-    out["predicted"] = out["top_score"] > threshold
-    out["top1"] = np.where(out["predicted"], out["top_y"] > 0, ~out["has_positive"])
+    decision = out["top_score"], out["top_y"] > 0, out["has_positive"]
+    out["predicted"], out["top1"] = decide(*decision, threshold)
+    out["predicted_positive"] = out["predicted"]
+    best = choose_threshold(rows["score"], rows["set"], rows["y"])
+    out["top1_best_tau"] = decide(*decision, best)[1]
+    out["predicted_positive_natural"], out["top1_natural"] = decide(
+        *decision, threshold if natural is None else natural)
     # Only defined on the sets with a positive: NaN elsewhere, so means leave them out.
     out["top1_with_positive"] = out["top1"].where(out["has_positive"])
     out["always_negative"] = ~out["has_positive"]
@@ -116,14 +141,25 @@ def per_set(rows: pd.DataFrame, threshold: float, max_k: int) -> pd.DataFrame:
     return out.reset_index(names="set").astype({c: float for c in SET_METRICS})
 
 
+def natural_threshold(method: str) -> float | None:
+    """The method's natural threshold (methods.Method), None where it has none or is not
+    installed here."""
+    installed = methods.registry()
+    return installed[method].natural_threshold if method in installed else None
+
+
 def score_file_sets(scores: pd.DataFrame, max_k: int) -> pd.DataFrame:
     """The per-set table of one training job's kept scores: τ from its out-of-fold training
     scores, then every test set (split "test") and every training set (split "train", the
-    cross-validation's view of the same metrics)."""
+    cross-validation's view of the same metrics), with the decision diagnostics."""
     train = scores[scores["split"] == "train"]
     tau = choose_threshold(train["score"], train["set"], train["y"])
-    parts = [per_set(scores[scores["split"] == name], tau, max_k).assign(split=name)
-             for name in ("train", "test") if (scores["split"] == name).any()]
+    natural = natural_threshold(scores["method"].iloc[0]) if len(scores) else None
+    parts = []
+    for name in ("train", "test"):
+        rows = scores[scores["split"] == name]
+        if len(rows):
+            parts.append(per_set(rows, tau, max_k, natural).assign(split=name))
     if not parts:
         return pd.DataFrame()
     first = scores.iloc[0]
@@ -161,25 +197,64 @@ def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed
     return pd.DataFrame(summary, columns=SUMMARY_COLUMNS), samples_of
 
 
+def summarize_auroc(test: pd.DataFrame, settings: dict, seed: int) -> pd.DataFrame:
+    """decision_auroc per (group, stand-off, method) of per-set rows `test`: the AUROC of the
+    top score between the sets whose top pick is positive and the sets without a positive
+    (sets whose pick misses an existing positive are left out), the mean over seeds, with its
+    interval over the same resampled objects as every other metric."""
+    rows = []
+    for (group, standoff), part in test.groupby(["group", "standoff"], sort=True):
+        objects = np.sort(part["object"].unique())
+        weights = intervals.object_weights(len(objects), settings["bootstrap"], seed)
+        for method, mine in part.groupby("method", sort=True):
+            points, resampled = [], []
+            for _, one in mine.groupby("seed", sort=True):
+                index = np.searchsorted(objects, one["object"].to_numpy())
+                point, again = intervals.resampled_auroc(
+                    one["top_score"].to_numpy(float), index, one["top_y"].to_numpy() > 0,
+                    one["has_positive"].to_numpy() == 0, weights)
+                points.append(point)
+                resampled.append(again)
+            low, high = intervals.percentile_interval(np.mean(resampled, axis=0),
+                                                      settings["confidence"])
+            rows.append({"group": group, "standoff": standoff, "method": method,
+                         "metric": "decision_auroc", "value": float(np.mean(points)),
+                         "low": low, "high": high, "seeds": mine["seed"].nunique(),
+                         "objects": len(objects), "sets": mine["set"].nunique()})
+    return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
+
+
 def summarize(sets: pd.DataFrame, settings: dict, seed: int):
     """Per (group, stand-off, method, metric) on the test sets: the mean over seeds and its
-    bootstrap interval over test objects; and per (group, stand-off) OURS − best baseline
-    in top-1 with a paired interval (the same resampled objects for every method)."""
-    summary, samples_of = summarize_metrics(sets[sets["split"] == "test"],
-                                            metric_names(settings["precision_at"]),
+    bootstrap interval over test objects, the decision AUROC, and cv_top1 (top-1 of the
+    training sets' out-of-fold scores, its interval over training objects); and per (group,
+    stand-off) and threshold protocol, OURS − best baseline in top-1 with a paired interval
+    (the same resampled objects for every method)."""
+    test = sets[sets["split"] == "test"]
+    summary, samples_of = summarize_metrics(test, metric_names(settings["precision_at"]),
                                             settings, seed)
+    cv_top1 = summarize_metrics(sets[sets["split"] == "train"], ["top1"], settings, seed)[0]
+    summary = pd.concat([summary, summarize_auroc(test, settings, seed),
+                         cv_top1.assign(metric="cv_top1")], ignore_index=True)
     differences = []
     for (group, standoff), samples in samples_of.items():
-        baselines = [b for b in BASELINES if np.isfinite(samples.get((b, "top1"), (np.nan,))[0])]
-        if (OURS, "top1") in samples and baselines:
-            best = max(baselines, key=lambda b: samples[b, "top1"][0])
-            ours, base = samples[OURS, "top1"], samples[best, "top1"]
-            low, high = intervals.percentile_interval(ours[1] - base[1], settings["confidence"])
-            differences.append({"group": group, "standoff": standoff, "method": OURS,
-                                "baseline": best, "difference": ours[0] - base[0],
-                                "low": low, "high": high, "verdict": verdict(low, high)})
-    columns = ["group", "standoff", "method", "baseline", "difference", "low", "high", "verdict"]
-    return summary, pd.DataFrame(differences, columns=columns)
+        for protocol, baseline_metric in PROTOCOLS.items():
+            baselines = [b for b in BASELINES
+                         if np.isfinite(samples.get((b, baseline_metric), (np.nan,))[0])]
+            if (OURS, "top1") in samples and baselines:
+                best = max(baselines, key=lambda b: samples[b, baseline_metric][0])
+                ours, base = samples[OURS, "top1"], samples[best, baseline_metric]
+                low, high = intervals.percentile_interval(ours[1] - base[1],
+                                                          settings["confidence"])
+                differences.append({"group": group, "standoff": standoff, "method": OURS,
+                                    "baseline": best, "protocol": protocol,
+                                    "difference": ours[0] - base[0], "low": low,
+                                    "high": high, "verdict": verdict(low, high)})
+    return summary, pd.DataFrame(differences, columns=DIFFERENCE_COLUMNS)
+
+
+DIFFERENCE_COLUMNS = ["group", "standoff", "method", "baseline", "protocol", "difference",
+                      "low", "high", "verdict"]
 
 
 def verdict(low: float, high: float) -> str:
@@ -203,7 +278,7 @@ def summary_metrics(summary: pd.DataFrame, differences: pd.DataFrame) -> dict:
     for row in summary[summary["metric"] == "top1"].itertuples():
         key = f"top1/{row.method}/{row.group}" + ("/standoff1" if row.standoff else "")
         metrics.update({key: row.value, f"{key}/low": row.low, f"{key}/high": row.high})
-    for row in differences.itertuples():
+    for row in differences[differences["protocol"] == HEADLINE].itertuples():
         key = f"top1_difference/{row.group}" + ("/standoff1" if row.standoff else "")
         metrics.update({key: row.difference, f"{key}/low": row.low, f"{key}/high": row.high})
     return metrics

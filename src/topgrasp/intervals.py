@@ -43,3 +43,25 @@ def percentile_interval(samples: np.ndarray, confidence: float) -> tuple[float, 
     tail = 50 * (1 - confidence)
     low, high = np.percentile(finite, [tail, 100 - tail])
     return float(low), float(high)
+
+
+def resampled_auroc(scores: np.ndarray, objects: np.ndarray, positive: np.ndarray,
+                    negative: np.ndarray, weights: np.ndarray):
+    """The AUROC of `scores` between the `positive` and the `negative` rows (ties count one
+    half), and on each resample of object_weights, where a row counts as often as its object
+    (`objects`: each row's index into the weights' columns) is drawn: (value, resampled).
+    NaN where a class is empty.
+
+    The comparisons are summed per pair of objects first, so a resample costs O(objects²)."""
+    n_objects = weights.shape[1]
+    pos, neg = np.flatnonzero(positive), np.flatnonzero(negative)
+    wins = (np.sign(scores[pos][:, None] - scores[neg][None, :]) + 1) / 2  # 1, ½ on ties, 0
+    by_object = np.zeros((n_objects, n_objects))
+    np.add.at(by_object, (objects[pos][:, None], objects[neg][None, :]), wins)
+    pos_count = np.bincount(objects[pos], minlength=n_objects).astype(float)
+    neg_count = np.bincount(objects[neg], minlength=n_objects).astype(float)
+    all_drawn = np.ones((1, n_objects))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        value, again = (np.einsum("bi,ij,bj->b", w, by_object, w)
+                        / ((w @ pos_count) * (w @ neg_count)) for w in (all_drawn, weights))
+    return float(value[0]), again

@@ -6,7 +6,8 @@ with a positive; columns Bottles, Small, Medium, Large. A method's cell is its t
 test objects, the mean over the configured seeds, with its bootstrap interval over test
 objects; the difference row pairs OURS with the baseline of higher top-1 on the same
 resampled objects. n/a: a group without test objects or without a positive in training.
-The metrics table adds what a robot cares about (docs/learning.md). Fig. 6: the minimum and
+The metrics table adds what a robot cares about and the decision diagnostics; the protocols
+table shows Table 5 under both readings of the paper's threshold protocol (docs/learning.md). Fig. 6: the minimum and
 maximum per-hypothesis update count over the iterations of ranking training (first trained
 stand-off, first seed), one panel per group."""
 
@@ -32,6 +33,7 @@ from topgrasp.tables import (  # noqa: E402
     markdown,
     methods_table,
     metrics_table,
+    protocols_table,
     rank_agreement,
     table5,
     trained_methods,
@@ -125,6 +127,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--methods-csv", required=True,
                         help="every method's top-1, first stand-off, to write (CSV)")
     parser.add_argument("--methods-md", required=True, help="the same as Markdown")
+    parser.add_argument("--protocols-csv", required=True,
+                        help="Table 5 under both threshold protocols, first stand-off (CSV)")
+    parser.add_argument("--protocols-md", required=True, help="the same as Markdown")
     parser.add_argument("--fig6", required=True, help="Fig. 6 to write (PNG)")
     add_execution_arguments(parser, "--executions", "execution", "the execute stage's")
     parser.add_argument("--execution-intervals", required=True,
@@ -166,6 +171,12 @@ def run(args) -> Logged:
     io.write_text(args.methods_md, markdown(
         wide, f"Every method's top-1 on test objects [95% interval], stand-off "
               f"{args.standoffs[0]}"))
+    protocols = protocols_table(summary, differences, args.standoffs[0])
+    io.write_csv(args.protocols_csv, protocols.reset_index(names=""))
+    io.write_text(args.protocols_md, markdown(
+        protocols, f"Table 5 under two threshold protocols: (a) τ by cross-validation for "
+                   f"every method (the headline), (b) the baselines at their natural "
+                   f"threshold; top-1 [95% interval], stand-off {args.standoffs[0]}"))
     histories = {}
     for group, path in zip(GROUPS, args.fig6_histories, strict=True):
         with np.load(path) as data:
@@ -178,7 +189,8 @@ def run(args) -> Logged:
                               summary)
     written = [path for table in tables for path in table[1:]]
     return Logged(artifacts=[*written, args.intervals, args.metrics_csv, args.metrics_md,
-                             args.methods_csv, args.methods_md, args.fig6,
+                             args.methods_csv, args.methods_md, args.protocols_csv,
+                             args.protocols_md, args.fig6,
                              args.execution_table_csv, args.execution_table_md,
                              args.execution_intervals, args.closed_loop_table_csv,
                              args.closed_loop_table_md],

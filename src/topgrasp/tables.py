@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 
 from topgrasp import methods
-from topgrasp.evaluate import summarize_metrics
+from topgrasp.evaluate import HEADLINE, PROTOCOLS, summarize_metrics
 from topgrasp.methods import BASELINES, OURS
 from topgrasp.sources import GROUPS
 
@@ -28,8 +28,11 @@ def in_registry_order(trained) -> list[str]:
     """The methods `trained`, installed ones in registry order, any others after them."""
     present = [m for m in methods.registry() if m in set(trained)]
     return present + sorted(set(trained) - set(present))
-METRIC_COLUMNS = {"top1": "top-1", "top1_with_positive": "top-1, sets with a positive",
-                  "top_p": "mean p of the pick"}
+METRIC_COLUMNS = {"top1": "top-1", "cv_top1": "CV top-1 (training objects)",
+                  "top1_best_tau": "top-1 at the test sets' own best τ (a bound)",
+                  "top1_with_positive": "top-1, sets with a positive",
+                  "predicted_positive": "predicted positive", "has_positive": "hold a positive",
+                  "decision_auroc": "decision AUROC", "top_p": "mean p of the pick"}
 
 
 def number(value: float, low: float = np.nan, high: float = np.nan, sign: str = "") -> str:
@@ -79,17 +82,55 @@ def table5(summary, differences, stats, standoff: int) -> pd.DataFrame:
     table = {"data ratio": {g: number(test[ratio_column].get(g, np.nan)) for g in GROUPS}}
     for method, row in ROWS.items():
         table[row] = {g: cell(found, (g, standoff, method, "top1")) for g in GROUPS}
-    difference = {g: "n/a" for g in GROUPS}
-    for r in differences[differences["standoff"] == standoff].itertuples():
-        difference[r.group] = (f"{number(r.difference, r.low, r.high, '+')}"
-                               f" vs {label(r.baseline)}")
-    table[f"{ROWS[OURS]} − best baseline"] = difference
+    table[f"{ROWS[OURS]} − best baseline"] = difference_row(differences, standoff, HEADLINE)
+    return with_data_rows(table, found, standoff)
+
+
+def difference_row(differences: pd.DataFrame, standoff: int, protocol: str) -> dict:
+    """OURS − best baseline [paired interval] vs which baseline, per group."""
+    row = {g: "n/a" for g in GROUPS}
+    chosen = differences[(differences["standoff"] == standoff)
+                         & (differences["protocol"] == protocol)]
+    for r in chosen.itertuples():
+        row[r.group] = f"{number(r.difference, r.low, r.high, '+')} vs {label(r.baseline)}"
+    return row
+
+
+def with_data_rows(table: dict, found: dict, standoff: int) -> pd.DataFrame:
+    """`table` (row -> group -> text) with the rows always negative and sets with a
+    positive, as a frame with the groups as columns."""
     data = {g: data_rows(found, g, standoff) for g in GROUPS}
     table["always negative"] = {g: data[g][0] for g in GROUPS}
     table["sets with a positive"] = {g: data[g][1] for g in GROUPS}
     frame = pd.DataFrame(table).T[list(GROUPS)]
     frame.columns = [g.capitalize() for g in GROUPS]
     return frame
+
+
+def protocols_table(summary, differences, standoff: int) -> pd.DataFrame:
+    """Table 5 under both readings of the paper's threshold protocol: (a) τ by
+    cross-validation for every method (the headline), (b) each baseline at its natural
+    threshold and OURS at its cross-validated τ. Each cell: top-1 [interval] and the share
+    of test sets predicted positive; then OURS − best baseline per protocol."""
+    found = lookup(summary)
+    table = {}
+    for letter, (protocol, metric) in zip("ab", PROTOCOLS.items(), strict=True):
+        share = "predicted_positive" + metric.removeprefix("top1")
+        for method, row in ROWS.items():
+            natural = metric != "top1" and methods.get(method).natural_threshold is not None
+            how = "natural threshold" if natural else "τ cross-validated"
+            table[f"({letter}) {row}, {how}"] = {
+                g: predicted_cell(found, (g, standoff, method), metric, share) for g in GROUPS}
+        table[f"({letter}) {ROWS[OURS]} − best baseline"] = difference_row(
+            differences, standoff, protocol)
+    return with_data_rows(table, found, standoff)
+
+
+def predicted_cell(found: dict, key: tuple, metric: str, share: str) -> str:
+    """top-1 [interval], and the share of sets predicted positive beside it."""
+    text, predicted = cell(found, (*key, metric)), found.get((*key, share))
+    return text if predicted is None or text == "n/a" else (
+        f"{text}, {predicted.value:.0%} predicted positive")
 
 
 def methods_table(summary: pd.DataFrame, standoff: int) -> pd.DataFrame:
@@ -106,9 +147,11 @@ def methods_table(summary: pd.DataFrame, standoff: int) -> pd.DataFrame:
 
 
 def metrics_table(summary: pd.DataFrame, max_k: int) -> pd.DataFrame:
-    """Per stand-off, group and method: top-1, top-1 on the sets with a positive, mean p of
-    the top-ranked grasp and precision_at_1..k; then the oracle (best p of each set) and a
-    random pick (mean p of each set) as the bounds of mean p."""
+    """Per stand-off, group and method: top-1, the decision diagnostics beside it (CV top-1,
+    top-1 at the best test τ, the shares of sets predicted positive and holding a positive,
+    the decision AUROC), top-1 on the sets with a positive, mean p of the top-ranked grasp
+    and precision_at_1..k; then the oracle (best p of each set) and a random pick (mean p of
+    each set) as the bounds of mean p."""
     found = lookup(summary)
     columns = {**METRIC_COLUMNS, **{f"precision_at_{k}": f"P@{k}" for k in range(1, max_k + 1)}}
     present = in_registry_order(summary["method"])

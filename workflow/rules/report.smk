@@ -30,6 +30,10 @@ rule report:
             "results/methods_table.csv", caption="../report/methods_table.rst", category="Metrics"
         ),
         methods_md="results/methods_table.md",
+        protocols=report(
+            "results/protocols.csv", caption="../report/protocols.rst", category="Table 5"
+        ),
+        protocols_md="results/protocols.md",
         fig6=report("results/fig6.png", caption="../report/fig6.rst", category="Fig. 6"),
         execution="results/execution.csv",
         execution_table=report(
@@ -65,6 +69,7 @@ rule report:
         " --table5-png {output.tables_png:q} --intervals {output.intervals:q}"
         " --metrics-csv {output.metrics:q} --metrics-md {output.metrics_md:q}"
         " --methods-csv {output.methods:q} --methods-md {output.methods_md:q}"
+        " --protocols-csv {output.protocols:q} --protocols-md {output.protocols_md:q}"
         " --fig6 {output.fig6:q} --executions {input.executions:q}"
         " --execution-csv {output.execution:q}"
         " --execution-table-csv {output.execution_table:q}"

@@ -46,13 +46,16 @@ class Method:
     """One training method. `fit(data, training, seed, device, log) -> (model, history)`:
     train on `data` (a train.Split) with the validated `config["training"]`; `log(step,
     metrics)` takes the live training curve; history maps names to per-step lists
-    (written to results/metrics/...npz)."""
+    (written to results/metrics/...npz). `natural_threshold`: the cut its score has without
+    cross-validation (a classifier's probability 0.5), or None; only the protocols table
+    uses it (docs/learning.md), every result's τ comes from cross-validation."""
 
     name: str
     label: str
     config: tuple[str, ...]
     fit: Callable
     kind: ModelKind
+    natural_threshold: float | None = None
 
 
 class MethodError(ValueError):

@@ -73,4 +73,6 @@ def log_model(model, example) -> None:
 
 
 KIND = ModelKind("cnn", save, load, score, log_model)
-METHOD = Method(name="cnn", label="CNN", config=("cnn", "classifier"), fit=fit, kind=KIND)
+# Its score is the logit F: 0 is the sigmoid's probability 0.5.
+METHOD = Method(name="cnn", label="CNN", config=("cnn", "classifier"), fit=fit, kind=KIND,
+                natural_threshold=0.0)

@@ -112,4 +112,6 @@ def log_probe_cells(cells: np.ndarray) -> None:
 
 
 KIND = ModelKind("forest", save, load, lambda model, x, device: model.score(x), log_model)
-METHOD = Method(name="forest", label="Forest", config=("forest",), fit=fit, kind=KIND)
+# Its score is the forest's probability of the positive class: 0.5 is where predict() cuts.
+METHOD = Method(name="forest", label="Forest", config=("forest",), fit=fit, kind=KIND,
+                natural_threshold=0.5)

@@ -7,9 +7,10 @@ test objects, the mean over the configured seeds, with its bootstrap interval ov
 objects; the difference row pairs OURS with the baseline of higher top-1 on the same
 resampled objects. n/a: a group without test objects or without a positive in training.
 The metrics table adds what a robot cares about and the decision diagnostics; the protocols
-table shows Table 5 under both readings of the paper's threshold protocol (docs/learning.md). Fig. 6: the minimum and
-maximum per-hypothesis update count over the iterations of ranking training (first trained
-stand-off, first seed), one panel per group."""
+table shows Table 5 under both readings of the paper's threshold protocol (docs/learning.md).
+Fig. 6: the minimum and maximum per-hypothesis update count over the iterations of ranking
+training (first trained stand-off, first seed), one panel per group, with the share of the
+sampler's weight that staleness holds."""
 
 import matplotlib
 

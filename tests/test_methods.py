@@ -186,3 +186,25 @@ def test_set_losses_beat_the_classifier_on_confusable_sets():
         top1[name] = top1_accuracy(predict(model, x_test), set_test, y_test, threshold=0.0)
     assert top1["ranking"] >= 0.95, top1
     assert min(top1["listnet"], top1["topn"]) >= top1["cnn"] + 0.15, top1
+
+
+def test_epochs_give_every_model_the_same_passes_over_its_own_data(config):
+    from topgrasp.methods import cnn, ranking
+
+    classifier = {**config["training"]["classifier"], "batch_size": 64}
+    assert cnn.steps(classifier, 1000) == classifier["steps"]  # epochs null: steps
+    classifier["epochs"] = 2
+    assert cnn.steps(classifier, 1000) == 32 and cnn.steps(classifier, 640) == 20
+    settings = {**config["training"]["ranking"], "batch_size": 64, "epochs": 3}
+    assert ranking.budget(settings, 6400)["steps"] == 300
+    assert ranking.budget({**settings, "sampler": "dense"}, 6400)["steps"] == 3  # a pass a step
+
+
+def test_eq8_rate_in_passes_scales_with_the_data(config):
+    from topgrasp.methods import ranking
+
+    settings = {**config["training"]["ranking"], "batch_size": 64}
+    assert ranking.budget(settings, 6400)["rate"] == settings["rate"]  # the paper's constant
+    settings["rate_passes"] = 0.5
+    assert ranking.budget(settings, 6400)["rate"] == 50.0  # half a pass: 50 steps of 64
+    assert ranking.budget(settings, 12800)["rate"] == 100.0

@@ -193,6 +193,19 @@ def test_staleness_grows_with_age():
     assert p[1] == p[3] == pytest.approx(1 / (2 + np.exp(-2)))  # row 2 is 20 younger
 
 
+def test_staleness_share_is_staleness_over_the_whole_weight():
+    set_id, y = np.array([0, 0, 1, 1]), np.array([1, -1, -1, -1])
+    state = TopRankSampler(set_id, y, batch_size=1, offset=2.0, rate=10.0)
+    state.update(np.arange(4), np.array([0.0, 0.0, 0.0, -3.0]), 1)
+    error = state.error.sum()  # l(1+1) + l(1) for the pair and calibration, and the negatives
+    stale = 4 * np.exp(-2.0)  # every row just updated: e = exp(-o)
+    assert state.staleness_share() == pytest.approx(stale / (stale + error))
+    state.iteration = 10_000  # staleness left to grow: it decides every draw, no overflow
+    assert state.staleness_share() == pytest.approx(1.0)
+    satisfied = state_with(set_id, np.array([1, -1, -1, -1]), [3.0, -3.0, -3.0, -3.0])
+    assert satisfied.staleness_share() == 1.0  # no loss left: staleness alone
+
+
 def test_samples_without_replacement_and_seeded():
     rng = np.random.default_rng(4)
     set_id, y = random_sets(rng, n=60)

@@ -232,15 +232,25 @@ class TopRankSampler:
         """log e(c, u; o, b) = -o + (c - u) / b for every hypothesis (Eq. 8)."""
         return -self.offset + (self.iteration - self.last_update) / self.rate
 
-    def weights(self) -> np.ndarray:
-        """error + e(c, u), scaled by a common factor so that nothing overflows.
-
-        e grows without bound for a hypothesis left alone; dividing both terms by
+    def weight_parts(self) -> tuple[np.ndarray, np.ndarray]:
+        """(error, e(c, u)) of every hypothesis, both scaled by a common factor so that nothing
+        overflows: e grows without bound for a hypothesis left alone; dividing both terms by
         exp(max log-term) keeps the largest weight at about 1 (tiny ones may round to 0)."""
         log_e = self.log_staleness()
         top_error = self.error.max()
         shift = max(log_e.max(), np.log(top_error) if top_error > 0 else -np.inf)
-        return self.error * np.exp(-shift) + np.exp(log_e - shift)
+        return self.error * np.exp(-shift), np.exp(log_e - shift)
+
+    def weights(self) -> np.ndarray:
+        """error + e(c, u), up to a common factor (weight_parts)."""
+        error, stale = self.weight_parts()
+        return error + stale
+
+    def staleness_share(self) -> float:
+        """The share of the sampling weight that staleness holds, Σe / Σ(error + e): the chance
+        that a single draw is made by staleness rather than by the loss."""
+        error, stale = self.weight_parts()
+        return float(stale.sum() / (error.sum() + stale.sum()))
 
     def probabilities(self) -> np.ndarray:
         w = self.weights()

@@ -97,6 +97,11 @@ def draw_fig6(histories: dict, path: Path) -> None:
             ax.plot(steps, history["max_updates"], color="tab:red", label="max update count")
             ax.plot(steps, history["min_updates"], color="tab:blue", label="min update count")
             ax.set_xlabel("iteration")
+            if "staleness_share" in history:  # histories written before it have none
+                share = ax.twinx()
+                share.plot(steps, history["staleness_share"], color="gray", linewidth=0.8)
+                share.set_ylim(0, 1.02)
+                share.set_ylabel("staleness' share of the weight", color="gray", fontsize=8)
         ax.set_title(group.capitalize())
     axes[0, 0].set_ylabel("updates per hypothesis")
     axes[0, 0].legend(fontsize=8)

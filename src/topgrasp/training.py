@@ -87,10 +87,13 @@ def train_eq7(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: int 
               log_every: int = 10, top_n: int = 1) -> dict:
     """The ranking CNN as the paper trains it: Eq. 7 on mini-batches of `batch_size` drawn by
     `TopRankSampler` (offset o, rate b of Eq. 8); `top_n` > 1: its top-n generalisation (see
-    TopRankSampler). History: "loss", and "min_updates", "max_updates" (Fig. 6) per step."""
+    TopRankSampler). History per step: "loss", "min_updates", "max_updates" (Fig. 6) and
+    "staleness_share", the share of the sampling weight that Eq. 8's staleness held when the
+    step's batch was drawn."""
     state = TopRankSampler(set_id, y, batch_size, offset, rate, seed, top_n)
 
     def step(k, device):
+        stale = state.staleness_share()
         idx = state.sample()
         scores = model(batch(x, idx, device))
         total = eq7_loss(scores, idx, state)
@@ -98,7 +101,8 @@ def train_eq7(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: int 
         # Feed back this step's predictions (made before the step), as in Fig. 3.
         state.update(idx, scores, k)
         _, fewest, most = state.count_history[-1]
-        return {"loss": total.item() / len(idx), "min_updates": fewest, "max_updates": most}
+        return {"loss": total.item() / len(idx), "min_updates": fewest, "max_updates": most,
+                "staleness_share": stale}
 
     name = "ranking (paper)" if top_n == 1 else f"top-{top_n} ranking"
     return _train(model, steps, name, step, lr, weight_decay, seed, device, log, log_every)

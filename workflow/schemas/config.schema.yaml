@@ -331,6 +331,8 @@ properties:
         properties:
           steps: {type: integer, minimum: 1, default: 1500, description: Optimizer (Adam) steps.}
           batch_size: {type: integer, minimum: 1, default: 64, description: Hypotheses per mini-batch.}
+          epochs: {type: ["number", "null"], exclusiveMinimum: 0, default: null,
+                   description: "Equal passes: each model of a job (the fold models and the final one) gets this many passes over its own training hypotheses, steps = ceil(epochs · N / batch_size); null: `steps` for every model (docs/learning.md)."}
           lr: {type: number, exclusiveMinimum: 0, default: 0.001, description: Adam learning rate.}
           weight_decay: {type: number, minimum: 0, default: 0.0001, description: Adam weight decay.}
       ranking:
@@ -341,11 +343,15 @@ properties:
         properties:
           steps: {type: integer, minimum: 1, default: 1500, description: Optimizer (Adam) steps.}
           batch_size: {type: integer, minimum: 1, default: 64, description: "n, hypotheses per mini-batch."}
+          epochs: {type: ["number", "null"], exclusiveMinimum: 0, default: null,
+                   description: "Equal passes: each model of a job (the fold models and the final one) gets this many passes over its own training hypotheses, steps = ceil(epochs · N / batch_size); null: `steps` for every model (docs/learning.md)."}
           lr: {type: number, exclusiveMinimum: 0, default: 0.001, description: Adam learning rate.}
           weight_decay: {type: number, minimum: 0, default: 0.0001, description: Adam weight decay.}
           offset: {type: number, default: 5.0, description: "o of Eq. 8: base weight of staleness, exp(-o)."}
           rate: {type: number, exclusiveMinimum: 0, default: 50.0,
                  description: "b of Eq. 8: staleness grows as exp((c - u) / b)."}
+          rate_passes: {type: ["number", "null"], exclusiveMinimum: 0, default: null,
+                        description: "b of Eq. 8 in passes over the data: b = rate_passes · N / batch_size for a model of N training hypotheses (dense: unused); null: `rate`, in steps, the paper's constant (docs/learning.md)."}
           sampler: {type: string, enum: [paper, dense, naive], default: paper,
                     description: "paper: Eq. 7 + Sec. V-B; dense: Eq. 6 on full passes; naive: Sec. V's set sampler."}
       listnet:
@@ -357,6 +363,8 @@ properties:
           steps: {type: integer, minimum: 1, default: 1500, description: Optimizer (Adam) steps.}
           batch_size: {type: integer, minimum: 1, default: 64,
                        description: "Hypotheses per mini-batch, filled with whole sets (at least one)."}
+          epochs: {type: ["number", "null"], exclusiveMinimum: 0, default: null,
+                   description: "Equal passes: each model of a job (the fold models and the final one) gets this many passes over its own training hypotheses, steps = ceil(epochs · N / batch_size); null: `steps` for every model (docs/learning.md)."}
           lr: {type: number, exclusiveMinimum: 0, default: 0.001, description: Adam learning rate.}
           weight_decay: {type: number, minimum: 0, default: 0.0001, description: Adam weight decay.}
       topn:

@@ -5,6 +5,7 @@ Its ModelKind, shared by every method that trains a GraspCNN: the model file's p
 torch.save of the state dict, read back with torch.load(weights_only=True), tensors only, so
 no code runs on loading; the network is rebuilt from the model info's `cnn` settings."""
 
+import math
 from io import BytesIO
 
 from topgrasp.methods import Method, ModelKind
@@ -21,12 +22,24 @@ def new_network(data, training: dict, seed: int):
     return GraspCNN(size=data.x.shape[-1], **training["cnn"])
 
 
+def steps(settings: dict, hypotheses: int, per_step: int | None = None) -> int:
+    """Optimizer steps of a CNN method's config block for a model trained on `hypotheses`
+    rows: `steps`, or, where `epochs` is set, that many passes over the model's own rows
+    at `per_step` rows a step (default its batch_size), so that fold models and the final
+    model of a job make the same passes whatever their size."""
+    if settings.get("epochs") is None:
+        return settings["steps"]
+    per_step = per_step or settings["batch_size"]
+    return max(1, math.ceil(settings["epochs"] * hypotheses / per_step))
+
+
 def fit(data, training: dict, seed: int, device, log=None):
     from topgrasp.training import train_classifier
 
     net, settings = new_network(data, training, seed), training["classifier"]
     history = train_classifier(
-        net, data.x, data.y, steps=settings["steps"], batch_size=settings["batch_size"],
+        net, data.x, data.y, steps=steps(settings, len(data)),
+        batch_size=settings["batch_size"],
         lr=settings["lr"], weight_decay=settings["weight_decay"], seed=seed, device=device,
         log=log)
     return net, history

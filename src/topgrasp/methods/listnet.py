@@ -3,7 +3,7 @@ set and Eq. 6's calibration terms, on mini-batches of whole sets (topgrasp.ranki
 `listnet_loss`): the most direct modern top-1 surrogate, beside the paper's Eq. 7."""
 
 from topgrasp.methods import Method
-from topgrasp.methods.cnn import KIND, new_network
+from topgrasp.methods.cnn import KIND, new_network, steps
 
 
 def fit(data, training: dict, seed: int, device, log=None):
@@ -11,7 +11,7 @@ def fit(data, training: dict, seed: int, device, log=None):
 
     net, settings = new_network(data, training, seed), training["listnet"]
     history = train_listnet(
-        net, data.x, data.set_id, data.y, steps=settings["steps"],
+        net, data.x, data.set_id, data.y, steps=steps(settings, len(data)),
         batch_size=settings["batch_size"], lr=settings["lr"],
         weight_decay=settings["weight_decay"], seed=seed, device=device, log=log)
     return net, history

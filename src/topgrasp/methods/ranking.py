@@ -3,13 +3,20 @@ mini-batches drawn by the sampler of Sec. V-B (topgrasp.ranking, topgrasp.traini
 config's `ranking.sampler` can swap in the paper's comparisons (dense Eq. 6, naive sets)."""
 
 from topgrasp.methods import Method
-from topgrasp.methods.cnn import KIND, new_network
+from topgrasp.methods.cnn import KIND, new_network, steps
 
 
-def budget(settings: dict) -> dict:
-    """The training options of a `ranking` config block (shared with `topn`)."""
-    keys = ("steps", "batch_size", "lr", "weight_decay", "offset", "rate")
-    return {key: settings[key] for key in keys}
+def budget(settings: dict, hypotheses: int) -> dict:
+    """The training options of a `ranking` config block (shared with `topn`) for a model
+    trained on `hypotheses` rows: its steps (cnn.steps; a dense step is a whole pass), and
+    Eq. 8's rate b, in steps, or from `rate_passes`: b = rate_passes · N / n, so that
+    staleness grows by e once per that many passes over the data whatever its size N."""
+    options = {key: settings[key] for key in ("batch_size", "lr", "weight_decay", "offset")}
+    per_step = hypotheses if settings["sampler"] == "dense" else settings["batch_size"]
+    options["steps"] = steps(settings, hypotheses, per_step)
+    options["rate"] = settings["rate"] if settings["rate_passes"] is None else (
+        settings["rate_passes"] * hypotheses / settings["batch_size"])
+    return options
 
 
 def fit(data, training: dict, seed: int, device, log=None):
@@ -17,7 +24,7 @@ def fit(data, training: dict, seed: int, device, log=None):
 
     net, settings = new_network(data, training, seed), training["ranking"]
     history = train_ranking(net, data.x, data.set_id, data.y, sampler=settings["sampler"],
-                            seed=seed, device=device, log=log, **budget(settings))
+                            seed=seed, device=device, log=log, **budget(settings, len(data)))
     return net, history
 
 

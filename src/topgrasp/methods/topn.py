@@ -13,7 +13,7 @@ def fit(data, training: dict, seed: int, device, log=None):
 
     net = new_network(data, training, seed)
     history = train_eq7(net, data.x, data.set_id, data.y, top_n=training["topn"]["n"],
-                        seed=seed, device=device, log=log, **budget(training["ranking"]))
+                        seed=seed, device=device, log=log, **budget(training["ranking"], len(data)))
     return net, history
 
 

@@ -243,18 +243,44 @@ def summarize(sets: pd.DataFrame, settings: dict, seed: int):
                          if np.isfinite(samples.get((b, baseline_metric), (np.nan,))[0])]
             if (OURS, "top1") in samples and baselines:
                 best = max(baselines, key=lambda b: samples[b, baseline_metric][0])
-                ours, base = samples[OURS, "top1"], samples[best, baseline_metric]
-                low, high = intervals.percentile_interval(ours[1] - base[1],
-                                                          settings["confidence"])
+                difference, low, high = paired_difference(
+                    samples[OURS, "top1"], samples[best, baseline_metric],
+                    settings["confidence"])
                 differences.append({"group": group, "standoff": standoff, "method": OURS,
                                     "baseline": best, "protocol": protocol,
-                                    "difference": ours[0] - base[0], "low": low,
-                                    "high": high, "verdict": verdict(low, high)})
+                                    "difference": difference, "low": low, "high": high,
+                                    "verdict": verdict(low, high)})
     return summary, pd.DataFrame(differences, columns=DIFFERENCE_COLUMNS)
 
 
 DIFFERENCE_COLUMNS = ["group", "standoff", "method", "baseline", "protocol", "difference",
                       "low", "high", "verdict"]
+
+
+def paired_table(test: pd.DataFrame, pairs: list[tuple], settings: dict,
+                 seed: int) -> pd.DataFrame:
+    """Per (group, stand-off) of per-set rows `test` and per pair (method a, metric a,
+    method b, metric b): a − b with its paired interval over the same resampled objects
+    (mean over seeds); pairs that a group lacks are left out."""
+    metrics = sorted({pair[1] for pair in pairs} | {pair[3] for pair in pairs})
+    _, samples_of = summarize_metrics(test, metrics, settings, seed)
+    rows = []
+    for (group, standoff), samples in samples_of.items():
+        for a, metric_a, b, metric_b in pairs:
+            if (a, metric_a) in samples and (b, metric_b) in samples:
+                difference, low, high = paired_difference(
+                    samples[a, metric_a], samples[b, metric_b], settings["confidence"])
+                rows.append({"group": group, "standoff": standoff, "a": a, "metric_a": metric_a,
+                             "b": b, "metric_b": metric_b, "difference": difference,
+                             "low": low, "high": high, "verdict": verdict(low, high)})
+    return pd.DataFrame(rows)
+
+
+def paired_difference(a: tuple, b: tuple, confidence: float) -> tuple[float, float, float]:
+    """a − b of two (value, resampled) of summarize_metrics over the same resampled objects:
+    (difference, low, high)."""
+    low, high = intervals.percentile_interval(a[1] - b[1], confidence)
+    return a[0] - b[0], low, high
 
 
 def verdict(low: float, high: float) -> str:

@@ -2,6 +2,7 @@
 ranking can be right in every set while a classifier cannot."""
 
 import numpy as np
+import pandas as pd
 
 
 def synthetic_sets(n_sets: int, per_set: int, size: int = 8, confusable: int = 3,
@@ -56,3 +57,75 @@ def synthetic_sets(n_sets: int, per_set: int, size: int = 8, confusable: int = 3
 
     shuffle = rng.permutation(n)
     return x[shuffle], set_id[shuffle], y[shuffle]
+
+
+# The study's shape (config/study.yaml, Medium and Large): 16 views an object, about 45
+# hypotheses a set, about 9% positives, about 22% of sets without a positive.
+STUDY_SHAPE = {"views": 16, "per_set": 45, "size": 32}
+
+
+def plain_negatives(rng: np.random.Generator, n: int, size: int) -> np.ndarray:
+    """Noise templates with a bar in channel 2 at a random row: what no positive looks like."""
+    x = rng.uniform(0.0, 0.4, size=(n, 3, size, size)).astype(np.float32)
+    x[np.arange(n), 2, rng.integers(0, size, size=n), :] = 1.0
+    return x
+
+
+def study_like_sets(scenario: str, objects: int, seed: int = 0, views: int = 16,
+                    per_set: int = 45, size: int = 32, lookalikes: int = 4,
+                    no_positive: float = 0.22, pool: int = 16):
+    """Hypothesis sets shaped like the study's, for the positive control (experiments/):
+    `objects` objects of `views` sets of `per_set` templates 3×size×size each. Returns the
+    templates (N, 3, size, size) float16 and an index like the sets stage's (object, set,
+    grasp_id_0, y0, p0: labels and robustness of stand-off 0), row for row.
+
+    - "lookalike" (the paper's case, Sec. IV): a share `no_positive` of the sets hold no
+      positive and show two look-alike negatives; every other set holds an *easy* positive (a
+      cross in channel 0, a pattern no negative has) and `lookalikes` look-alike positives.
+      Look-alikes are drawn from a fixed pool of `pool` images (the same in every call), so
+      identical pixels are positive in some sets and negative in others; a classifier scores
+      them by their positive share, a ranking model may leave them low.
+    - "trials" (our labels' noise): every template shows its grasp's quality q as the
+      brightness of a patch in channel 0, and its label is 5 Bernoulli(q) trials that must
+      all succeed (p = successes / 5, y = +1 where p > 0.9). A set's q are a per-set
+      ceiling drawn from [0.45, 1] times u^0.6, u uniform: about the study's shares.
+    Plain negatives are noise with a bar in channel 2 (`plain_negatives`)."""
+    rng = np.random.default_rng(seed)
+    n_sets = objects * views
+    n = n_sets * per_set
+    x = plain_negatives(rng, n, size)
+    y = -np.ones(n, dtype=np.int64)
+    p = np.zeros(n)
+    first = np.arange(n_sets) * per_set  # each set's first row
+    if scenario == "lookalike":
+        images = plain_negatives(np.random.default_rng(12345), pool, size)
+        images[:, 1, size // 4:size // 2, size // 4:size // 2] = 1.0  # what look-alikes share
+        none = rng.random(n_sets) < no_positive
+        easy = first[~none]
+        r, c = rng.integers(1, size - 1, size=(2, len(easy)))
+        x[easy, 0, r, :] = 1.0
+        x[easy, 0, :, c] = 1.0
+        alike_pos = (easy[:, None] + 1 + np.arange(lookalikes)[None, :]).ravel()
+        alike_neg = (first[none][:, None] + np.arange(2)[None, :]).ravel()
+        for rows in (alike_pos, alike_neg):
+            x[rows] = images[rng.integers(0, pool, size=len(rows))]
+        y[easy], y[alike_pos] = 1, 1
+        p[y > 0] = 1.0
+    elif scenario == "trials":
+        ceiling = rng.uniform(0.45, 1.0, size=n_sets)
+        q = np.repeat(ceiling, per_set) * rng.random(n) ** 0.6
+        patch = slice(size // 4, 3 * size // 4)
+        x[:, 0, patch, patch] = q[:, None, None]
+        p = rng.binomial(5, q) / 5
+        y[p > 0.9] = 1
+    else:
+        raise ValueError(f"unknown scenario {scenario!r}: lookalike or trials")
+    names = [f"synthetic_{k:03d}" for k in range(objects)]
+    obj = np.repeat(names, views * per_set)
+    view = np.repeat(np.tile(np.arange(views), objects), per_set)
+    index = pd.DataFrame({"object": obj, "set": [f"{o}/{v}" for o, v in zip(obj, view,
+                                                                              strict=True)],
+                          "grasp_id_0": np.tile(np.arange(views * per_set), objects),
+                          "y0": y, "p0": p})
+    shuffle = rng.permutation(n)  # rows of a set are not contiguous, as in the real sets
+    return x[shuffle].astype(np.float16), index.iloc[shuffle].reset_index(drop=True)

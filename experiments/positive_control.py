@@ -1,0 +1,140 @@
+"""The positive control: does the ranking objective win where the paper says it should?
+
+Synthetic hypothesis sets shaped like the study's (`topgrasp.synthetic.study_like_sets`:
+3×32×32 templates, 16 views an object, 45 hypotheses a set, about 9% positives and about 22%
+of sets without one; 26 training and 14 test objects, so about 18,700 training hypotheses),
+in two scenarios:
+- lookalike: an easy positive in every set that has a positive, beside look-alike positives
+  identical to negatives of other sets (paper Sec. IV: OURS should win);
+- trials: labels from 5 trials of a visible quality q, all of which must succeed, as ours
+  (Sec. IV: no gain expected).
+Every method goes through the real training job (`topgrasp.train.train_and_score`: τ by
+cross-validation on the training objects, then the final model) with the default config's
+training settings unless told otherwise, and is evaluated as the pipeline does
+(`topgrasp.evaluate`). Prints per scenario each method's top-1, top-1 at its natural
+threshold, precision@1 and decision AUROC, and the paired differences OURS − CNN and
+OURS − forest (bootstrap over test objects, mean over seeds), under both threshold protocols.
+
+    python experiments/positive_control.py                       # 3 seeds, both scenarios
+    python experiments/positive_control.py --steps 300 --seeds 0  # a quick look
+"""
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+for variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(variable, "1")
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from topgrasp import methods  # noqa: E402
+from topgrasp.config import load_config  # noqa: E402
+from topgrasp.evaluate import paired_table, score_file_sets, summarize  # noqa: E402
+from topgrasp.synthetic import study_like_sets  # noqa: E402
+from topgrasp.train import Split, train_and_score  # noqa: E402
+
+SCENARIOS = ("lookalike", "trials")
+SHOWN = {"top1": "top-1", "top1_natural": "top-1, natural threshold",
+         "precision_at_1": "P@1", "decision_auroc": "decision AUROC",
+         "predicted_positive": "predicted positive"}
+
+
+def split_files(folder: Path, name: str, x: np.ndarray, index: pd.DataFrame) -> Split:
+    """The arrays as the sets stage writes them, read back by the training job's Split."""
+    np.save(folder / f"{name}.npy", x)
+    index.to_parquet(folder / f"{name}.parquet")
+    return Split(folder / f"{name}.npy", folder / f"{name}.parquet", standoff=0)
+
+
+def train_job(scenario: str, method: str, seed: int, training: dict, objects: tuple,
+              data_seed: int) -> pd.DataFrame:
+    """One training job on the scenario's sets: its per-set table (topgrasp.evaluate)."""
+    with tempfile.TemporaryDirectory() as folder:
+        train = split_files(Path(folder), "train",
+                            *study_like_sets(scenario, objects[0], seed=data_seed))
+        test = split_files(Path(folder), "test",
+                           *study_like_sets(scenario, objects[1], seed=data_seed + 1))
+        result = train_and_score(methods.get(method), scenario, 0, seed, train, test,
+                                 training, training["device"])
+    return score_file_sets(result["scores"], max_k=1)
+
+
+def control(scenarios, method_names, seeds, training, objects=(26, 14), data_seed=0,
+            jobs=1) -> pd.DataFrame:
+    """Every (scenario, method, seed) job, `jobs` at a time: their per-set tables."""
+    tasks = [(s, m, k, training, objects, data_seed)
+             for s in scenarios for m in method_names for k in seeds]
+    with ProcessPoolExecutor(jobs) as pool:
+        tables = list(pool.map(train_job, *zip(*tasks, strict=True)))
+    return pd.concat(tables, ignore_index=True)
+
+
+# OURS against each baseline under both protocols (the baselines' natural threshold second).
+PAIRS = [("ranking", "top1", baseline, metric)
+         for baseline in ("cnn", "forest") for metric in ("top1", "top1_natural")]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenarios", nargs="+", choices=SCENARIOS, default=list(SCENARIOS))
+    parser.add_argument("--methods", nargs="+", default=["forest", "cnn", "ranking"])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--objects", type=int, nargs=2, default=[26, 14],
+                        metavar=("TRAIN", "TEST"))
+    parser.add_argument("--steps", type=int, help="both CNNs' steps (default: the config's)")
+    parser.add_argument("--epochs", type=float, help="both CNNs' passes instead of steps")
+    parser.add_argument("--rate-passes", type=float, help="Eq. 8's b in passes (ranking)")
+    parser.add_argument("--jobs", type=int, default=2, help="training jobs at a time")
+    parser.add_argument("--out", default="results/positive_control.parquet",
+                        help="per-set table to write (Parquet)")
+    parser.add_argument("--summarize", metavar="PATH",
+                        help="only summarize the per-set table of an earlier run")
+    args = parser.parse_args(argv)
+
+    config = load_config()
+    training = {**config["training"], "threads": 1}
+    for block in ("classifier", "ranking"):
+        training[block] = {**training[block]}
+        if args.steps:
+            training[block]["steps"] = args.steps
+        if args.epochs:
+            training[block]["epochs"] = args.epochs
+    if args.rate_passes:
+        training["ranking"]["rate_passes"] = args.rate_passes
+    start = time.perf_counter()
+    if args.summarize:
+        sets = pd.read_parquet(args.summarize)
+    else:
+        sets = control(args.scenarios, args.methods, args.seeds, training,
+                       tuple(args.objects), jobs=args.jobs)
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        sets.to_parquet(args.out)
+    settings = {**config["evaluation"], "precision_at": 1}
+    summary, _ = summarize(sets, settings, config["seed"])
+    shown = summary[summary["metric"].isin(SHOWN)].assign(
+        cell=lambda t: [f"{v:.2f} [{lo:.2f}, {hi:.2f}]" for v, lo, hi in
+                        zip(t["value"], t["low"], t["high"], strict=True)])
+    table = shown.pivot_table(index=["group", "method"], columns="metric", values="cell",
+                              aggfunc="first")[[m for m in SHOWN if m in set(shown["metric"])]]
+    print(table.rename(columns=SHOWN).to_markdown())
+    always = summary[summary["metric"] == "always_negative"].drop_duplicates("group")
+    print("\nalways negative:", ", ".join(f"{r.group} {r.value:.2f}"
+                                          for r in always.itertuples()))
+    print()
+    differences = paired_table(sets[sets["split"] == "test"], PAIRS, settings, config["seed"])
+    print(differences.drop(columns=["standoff", "metric_a"]).to_markdown(
+        index=False, floatfmt="+.3f"))
+    print(f"\n{len(args.seeds)} seeds, budget {training['classifier']['steps']} steps "
+          f"(epochs {args.epochs}), {time.perf_counter() - start:.0f} s wall, "
+          f"{args.jobs} jobs at a time")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

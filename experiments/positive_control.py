@@ -4,8 +4,9 @@ Synthetic hypothesis sets shaped like the study's (`topgrasp.synthetic.study_lik
 3×32×32 templates, 16 views an object, 45 hypotheses a set, about 9% positives and about 22%
 of sets without one; 26 training and 14 test objects, so about 18,700 training hypotheses),
 in two scenarios:
-- lookalike: an easy positive in every set that has a positive, beside look-alike positives
-  identical to negatives of other sets (paper Sec. IV: OURS should win);
+- lookalike, lookalike_plain: an easy positive in every set that has a positive, beside
+  look-alike positives identical to negatives of other sets (paper Sec. IV: OURS should win);
+  the look-alikes share a mark of their own, or look like plain negatives;
 - trials: labels from 5 trials of a visible quality q, all of which must succeed, as ours
   (Sec. IV: no gain expected).
 Every method goes through the real training job (`topgrasp.train.train_and_score`: τ by
@@ -35,14 +36,19 @@ import pandas as pd  # noqa: E402
 
 from topgrasp import methods  # noqa: E402
 from topgrasp.config import load_config  # noqa: E402
-from topgrasp.evaluate import paired_table, score_file_sets, summarize  # noqa: E402
+from topgrasp.evaluate import (  # noqa: E402
+    paired_table,
+    score_file_sets,
+    summarize,
+    summarize_metrics,
+)
 from topgrasp.synthetic import study_like_sets  # noqa: E402
 from topgrasp.train import Split, train_and_score  # noqa: E402
 
-SCENARIOS = ("lookalike", "trials")
+SCENARIOS = ("lookalike", "lookalike_plain", "trials")
 SHOWN = {"top1": "top-1", "top1_natural": "top-1, natural threshold",
          "precision_at_1": "P@1", "decision_auroc": "decision AUROC",
-         "predicted_positive": "predicted positive"}
+         "predicted_positive": "predicted positive", "top_easy": "pick is the easy positive"}
 
 
 def split_files(folder: Path, name: str, x: np.ndarray, index: pd.DataFrame) -> Split:
@@ -54,15 +60,21 @@ def split_files(folder: Path, name: str, x: np.ndarray, index: pd.DataFrame) -> 
 
 def train_job(scenario: str, method: str, seed: int, training: dict, objects: tuple,
               data_seed: int) -> pd.DataFrame:
-    """One training job on the scenario's sets: its per-set table (topgrasp.evaluate)."""
+    """One training job on the scenario's sets: its per-set table (topgrasp.evaluate), with
+    `top_easy`: 1 where a set's top pick is its easy positive (look-alike scenarios), 0 where
+    the set has one and the pick is another, NaN elsewhere."""
     with tempfile.TemporaryDirectory() as folder:
         train = split_files(Path(folder), "train",
                             *study_like_sets(scenario, objects[0], seed=data_seed))
-        test = split_files(Path(folder), "test",
-                           *study_like_sets(scenario, objects[1], seed=data_seed + 1))
+        x, index = study_like_sets(scenario, objects[1], seed=data_seed + 1)
+        test = split_files(Path(folder), "test", x, index)
         result = train_and_score(methods.get(method), scenario, 0, seed, train, test,
                                  training, training["device"])
-    return score_file_sets(result["scores"], max_k=1)
+    sets = score_file_sets(result["scores"], max_k=1)
+    kind = index.set_index(["set", "grasp_id_0"])["kind"]
+    top = kind.reindex(list(zip(sets["set"], sets["top_grasp"], strict=True))).to_numpy()
+    has_easy = sets["set"].isin(index.loc[index["kind"] == "easy", "set"])
+    return sets.assign(top_easy=np.where(has_easy, top == "easy", np.nan))
 
 
 def control(scenarios, method_names, seeds, training, objects=(26, 14), data_seed=0,
@@ -117,6 +129,10 @@ def main(argv=None) -> int:
         sets.to_parquet(args.out)
     settings = {**config["evaluation"], "precision_at": 1}
     summary, _ = summarize(sets, settings, config["seed"])
+    test = sets[sets["split"] == "test"]
+    easy = summarize_metrics(test[test["group"] != "trials"], ["top_easy"], settings,
+                             config["seed"])[0]
+    summary = pd.concat([summary, easy], ignore_index=True)
     shown = summary[summary["metric"].isin(SHOWN)].assign(
         cell=lambda t: [f"{v:.2f} [{lo:.2f}, {hi:.2f}]" for v, lo, hi in
                         zip(t["value"], t["low"], t["high"], strict=True)])
@@ -127,10 +143,10 @@ def main(argv=None) -> int:
     print("\nalways negative:", ", ".join(f"{r.group} {r.value:.2f}"
                                           for r in always.itertuples()))
     print()
-    differences = paired_table(sets[sets["split"] == "test"], PAIRS, settings, config["seed"])
+    differences = paired_table(test, PAIRS, settings, config["seed"])
     print(differences.drop(columns=["standoff", "metric_a"]).to_markdown(
         index=False, floatfmt="+.3f"))
-    print(f"\n{len(args.seeds)} seeds, budget {training['classifier']['steps']} steps "
+    print(f"\n{sets['seed'].nunique()} seeds, budget {training['classifier']['steps']} steps "
           f"(epochs {args.epochs}), {time.perf_counter() - start:.0f} s wall, "
           f"{args.jobs} jobs at a time")
     return 0

@@ -157,7 +157,8 @@ def test_smoke_run_writes_table5_metrics_and_figures(smoke_runs):
                  "table5_intervals.png", "metrics_table.csv", "metrics_table.md",
                  "methods_table.csv", "methods_table.md", "execution.csv",
                  "execution_table.csv", "execution_table.md", "execution_intervals.png",
-                 "closed_loop.csv", "closed_loop_table.csv", "closed_loop_table.md"):
+                 "closed_loop.csv", "closed_loop_table.csv", "closed_loop_table.md",
+                 "protocols.csv", "protocols.md"):
         assert (results / name).stat().st_size > 0, name
     wide = pd.read_csv(results / "methods_table.csv", index_col=0)
     assert list(wide.index) == [m.label for m in methods.registry().values()] + [
@@ -201,10 +202,11 @@ def test_snakemake_report_holds_the_results_with_captions(smoke_runs):
         assert caption in html, caption
 
 
-def jobs_to_run(workdir, **overrides) -> Counter:
-    """Rule -> jobs `snakemake -n` would run after changing the smoke config's `overrides`."""
+def jobs_to_run(workdir, *args, **overrides) -> Counter:
+    """Rule -> jobs `snakemake -n` would run after changing the smoke config's `overrides`
+    (with the extra command-line `args`)."""
     config = write_config(workdir / "changed.yaml", **overrides)
-    out = snakemake(workdir, "-n", "all", configfile=config).stdout
+    out = snakemake(workdir, "-n", *args, "all", configfile=config).stdout
     if "Job stats:" not in out:
         return Counter()  # nothing to be done
     table = out[out.index("Job stats:"):].split("\n\n")[0].splitlines()[3:]
@@ -242,6 +244,28 @@ def test_an_evaluation_setting_reruns_evaluate_and_report_never_training(smoke_r
     for change in ({"precision_at": 3}, {"bootstrap": 500}):
         rerun = jobs_to_run(smoke_runs[0], evaluation=change)
         assert rerun == Counter({"evaluate": 1, "report": 1, "all": 1}), change
+
+
+@pytest.mark.slow
+def test_decision_diagnostics_come_from_the_kept_scores_alone(smoke_runs):
+    """The diagnostics are metrics like any other: evaluate computes them from the kept
+    scores, so a new one reruns evaluate and report, never training."""
+    results = smoke_runs[0] / "results"
+    summary = pd.read_csv(results / "evaluation" / "summary.csv")
+    values = summary.pivot_table(index=["group", "standoff", "method"], columns="metric",
+                                 values="value")
+    assert (values["top1_best_tau"] >= values["top1"] - 1e-9).all()  # an upper bound
+    assert values["decision_auroc"].dropna().between(0, 1).all()
+    assert values["predicted_positive"].between(0, 1).all()
+    assert values["cv_top1"].notna().any()
+    natural = values.xs("ranking", level="method")  # no natural threshold: its own τ
+    assert (natural["top1_natural"] == natural["top1"]).all()
+    protocols = pd.read_csv(results / "protocols.csv", index_col=0)
+    assert "(b) CNN, natural threshold" in protocols.index
+    assert sorted(pd.read_csv(results / "evaluation" / "differences.csv")["protocol"].unique()
+                  ) == ["cross-validated", "natural"]
+    assert jobs_to_run(smoke_runs[0], "--forcerun", "evaluate") == Counter(
+        {"evaluate": 1, "report": 1, "all": 1})
 
 
 @pytest.mark.slow

@@ -86,10 +86,13 @@ def draw_intervals(summary: pd.DataFrame, standoff: int, path: Path, rows: dict 
     save(figure, path)
 
 
-def draw_fig6(histories: dict, path: Path) -> None:
-    figure, axes = plt.subplots(1, len(GROUPS), figsize=(14, 3.2), squeeze=False)
-    for ax, group in zip(axes[0], GROUPS, strict=True):
-        history = histories.get(group)
+def draw_fig6(histories: dict, path: Path,
+              title: str = "Fig. 6: per-hypothesis update counts of ranking training") -> None:
+    """One panel per entry of `histories` (panel title -> ranking training history, or None
+    for n/a): the update counts, and staleness' share of the sampling weight (right axis)."""
+    figure, axes = plt.subplots(1, len(histories), figsize=(3.5 * len(histories), 3.2),
+                                squeeze=False)
+    for ax, (name, history) in zip(axes[0], histories.items(), strict=True):
         if history is None or "min_updates" not in history:
             ax.text(0.5, 0.5, "n/a", ha="center", va="center", transform=ax.transAxes)
         else:
@@ -102,10 +105,10 @@ def draw_fig6(histories: dict, path: Path) -> None:
                 share.plot(steps, history["staleness_share"], color="gray", linewidth=0.8)
                 share.set_ylim(0, 1.02)
                 share.set_ylabel("staleness' share of the weight", color="gray", fontsize=8)
-        ax.set_title(group.capitalize())
+        ax.set_title(name, fontsize=9)
     axes[0, 0].set_ylabel("updates per hypothesis")
     axes[0, 0].legend(fontsize=8)
-    figure.suptitle("Fig. 6: per-hypothesis update counts of ranking training")
+    figure.suptitle(title)
     figure.tight_layout()
     save(figure, path)
 
@@ -186,7 +189,7 @@ def run(args) -> Logged:
     histories = {}
     for group, path in zip(GROUPS, args.fig6_histories, strict=True):
         with np.load(path) as data:
-            histories[group] = {k: data[k] for k in data.files}
+            histories[group.capitalize()] = {k: data[k] for k in data.files}
     draw_fig6(histories, Path(args.fig6))
     execution = report_execution(args, summary)
     closed = write_executions(args, args.closed_loop, args.closed_loop_csv,

@@ -77,14 +77,18 @@ def study_like_sets(scenario: str, objects: int, seed: int = 0, views: int = 16,
     """Hypothesis sets shaped like the study's, for the positive control (experiments/):
     `objects` objects of `views` sets of `per_set` templates 3×size×size each. Returns the
     templates (N, 3, size, size) float16 and an index like the sets stage's (object, set,
-    grasp_id_0, y0, p0: labels and robustness of stand-off 0), row for row.
+    grasp_id_0, y0, p0: labels and robustness of stand-off 0; and `kind`, what a row is),
+    row for row.
 
-    - "lookalike" (the paper's case, Sec. IV): a share `no_positive` of the sets hold no
-      positive and show two look-alike negatives; every other set holds an *easy* positive (a
-      cross in channel 0, a pattern no negative has) and `lookalikes` look-alike positives.
-      Look-alikes are drawn from a fixed pool of `pool` images (the same in every call), so
-      identical pixels are positive in some sets and negative in others; a classifier scores
-      them by their positive share, a ranking model may leave them low.
+    - "lookalike", "lookalike_plain" (the paper's case, Sec. IV): a share `no_positive` of
+      the sets hold no positive and show two look-alike negatives; every other set holds an
+      *easy* positive (a cross in channel 0, a pattern no negative has) and `lookalikes`
+      look-alike positives. Look-alikes are drawn from a fixed pool of `pool` images (the
+      same in every call), so identical pixels are positive in some sets and negative in
+      others; a classifier scores them by their positive share. In "lookalike" the pool's
+      images share a mark (a bright square in channel 1) that nothing else has; in
+      "lookalike_plain" they are plain negatives' images, positives that carry no
+      information (as an occluded template).
     - "trials" (our labels' noise): every template shows its grasp's quality q as the
       brightness of a patch in channel 0, and its label is 5 Bernoulli(q) trials that must
       all succeed (p = successes / 5, y = +1 where p > 0.9). A set's q are a per-set
@@ -96,10 +100,12 @@ def study_like_sets(scenario: str, objects: int, seed: int = 0, views: int = 16,
     x = plain_negatives(rng, n, size)
     y = -np.ones(n, dtype=np.int64)
     p = np.zeros(n)
+    kind = np.full(n, "plain", dtype=object)
     first = np.arange(n_sets) * per_set  # each set's first row
-    if scenario == "lookalike":
+    if scenario in ("lookalike", "lookalike_plain"):
         images = plain_negatives(np.random.default_rng(12345), pool, size)
-        images[:, 1, size // 4:size // 2, size // 4:size // 2] = 1.0  # what look-alikes share
+        if scenario == "lookalike":
+            images[:, 1, size // 4:size // 2, size // 4:size // 2] = 1.0  # their mark
         none = rng.random(n_sets) < no_positive
         easy = first[~none]
         r, c = rng.integers(1, size - 1, size=(2, len(easy)))
@@ -111,6 +117,7 @@ def study_like_sets(scenario: str, objects: int, seed: int = 0, views: int = 16,
             x[rows] = images[rng.integers(0, pool, size=len(rows))]
         y[easy], y[alike_pos] = 1, 1
         p[y > 0] = 1.0
+        kind[easy], kind[alike_pos], kind[alike_neg] = "easy", "lookalike", "lookalike"
     elif scenario == "trials":
         ceiling = rng.uniform(0.45, 1.0, size=n_sets)
         q = np.repeat(ceiling, per_set) * rng.random(n) ** 0.6
@@ -119,13 +126,14 @@ def study_like_sets(scenario: str, objects: int, seed: int = 0, views: int = 16,
         p = rng.binomial(5, q) / 5
         y[p > 0.9] = 1
     else:
-        raise ValueError(f"unknown scenario {scenario!r}: lookalike or trials")
+        raise ValueError(f"unknown scenario {scenario!r}: lookalike, lookalike_plain or "
+                         "trials")
     names = [f"synthetic_{k:03d}" for k in range(objects)]
     obj = np.repeat(names, views * per_set)
     view = np.repeat(np.tile(np.arange(views), objects), per_set)
     index = pd.DataFrame({"object": obj, "set": [f"{o}/{v}" for o, v in zip(obj, view,
                                                                               strict=True)],
                           "grasp_id_0": np.tile(np.arange(views * per_set), objects),
-                          "y0": y, "p0": p})
+                          "y0": y, "p0": p, "kind": kind})
     shuffle = rng.permutation(n)  # rows of a set are not contiguous, as in the real sets
     return x[shuffle].astype(np.float16), index.iloc[shuffle].reset_index(drop=True)

@@ -14,7 +14,8 @@ to the methods it names, the CNN and OURS otherwise at the config's settings:
 Each job's per-set table and final training history are kept under --out, so an interrupted
 study resumes where it stopped. Prints per group and knob OURS − CNN in top-1 (paired over
 the same resampled test objects, mean over seeds), both methods' top-1, precision@1,
-predicted-positive share and decision AUROC.
+predicted-positive share and decision AUROC; and the paper knob's Table 5 under both
+threshold protocols (the report's protocols table).
 
     python experiments/knobs.py RUN_DIR --config config/study.yaml --groups medium large
 """
@@ -37,11 +38,12 @@ import pandas as pd  # noqa: E402
 from topgrasp import methods  # noqa: E402
 from topgrasp.config import load_config_file  # noqa: E402
 from topgrasp.evaluate import paired_table, score_file_sets, summarize  # noqa: E402
+from topgrasp.tables import markdown, protocols_table  # noqa: E402
 from topgrasp.train import Split, train_and_score  # noqa: E402
 
 # knob -> {method: {config block: {key: value}}}; a value "pass" is worked out per group.
 KNOBS = {
-    "paper": {"cnn": {}, "ranking": {}},
+    "paper": {"forest": {}, "cnn": {}, "ranking": {}},
     "dense": {"ranking": {"ranking": {"sampler": "dense"}}},
     "rate_passes": {"ranking": {"ranking": {"rate_passes": 1.0}}},
     "equal_passes": {"cnn": {"classifier": {"epochs": "pass"}},
@@ -132,6 +134,11 @@ def main(argv=None) -> int:
                 row[f"{name} {metric}"] = f"{value:.2f}"
         rows.append(row)
     print(pd.DataFrame(rows).to_markdown(index=False))
+    paper = sets[sets["method"].str.endswith(":paper")]
+    if paper["method"].nunique() == 3:  # Table 5's three methods, as the pipeline names them
+        paper = paper.assign(method=paper["method"].str.removesuffix(":paper"))
+        print("\n" + markdown(protocols_table(*summarize(paper, settings, config["seed"]), 0),
+                              "Table 5 under both threshold protocols (the paper knob)"))
     seconds = sets.drop_duplicates(["method", "group", "seed"]).groupby("method")["seconds"]
     print("\nseconds per job:", json.dumps(seconds.mean().round(0).to_dict()))
     print(f"{sets['seed'].nunique()} seeds; {time.perf_counter() - start:.0f} s wall here")

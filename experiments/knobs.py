@@ -103,6 +103,8 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=2, help="training jobs at a time")
     parser.add_argument("--out", type=Path, help="folder for the jobs' files "
                                                  "(default RUN/results/knobs)")
+    parser.add_argument("--summarize", action="store_true",
+                        help="train nothing: summarize every job file already in --out")
     args = parser.parse_args(argv)
     config = load_config_file(args.config)
     training = {**config["training"], "threads": 1}
@@ -114,12 +116,17 @@ def main(argv=None) -> int:
     # Seed by seed, so that a study cut short has every knob of its first seeds.
     tasks = [(args.run, g, k, m, s, training, out) for s, g, k, m in sorted(wanted)]
     start = time.perf_counter()
-    with ProcessPoolExecutor(args.jobs) as pool:
-        paths = list(pool.map(job, *zip(*tasks, strict=True)))
+    if args.summarize:
+        paths = sorted(out.glob("*.parquet"))
+    else:
+        with ProcessPoolExecutor(args.jobs) as pool:
+            paths = list(pool.map(job, *zip(*tasks, strict=True)))
     sets = pd.concat([pd.read_parquet(p) for p in sorted(set(paths))], ignore_index=True)
+    sets = sets[sets["group"].isin(args.groups)]
     settings = {**config["evaluation"], "precision_at": 1}
     summary, _ = summarize(sets, settings, config["seed"])
-    pairs = [(f"ranking:{k}", "top1", comparator(k), "top1") for k in args.knobs]
+    knobs = [k for k in KNOBS if f"ranking:{k}" in set(sets["method"])]
+    pairs = [(f"ranking:{k}", "top1", comparator(k), "top1") for k in knobs]
     test = sets[sets["split"] == "test"]
     differences = paired_table(test, pairs, settings, config["seed"])
     found = summary.set_index(["group", "method", "metric"])

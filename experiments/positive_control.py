@@ -42,7 +42,7 @@ from topgrasp.evaluate import (  # noqa: E402
     summarize,
     summarize_metrics,
 )
-from topgrasp.synthetic import study_like_sets  # noqa: E402
+from topgrasp.synthetic import STUDY_SHAPE, study_like_sets  # noqa: E402
 from topgrasp.train import Split, train_and_score  # noqa: E402
 
 SCENARIOS = ("lookalike", "lookalike_plain", "trials")
@@ -59,14 +59,14 @@ def split_files(folder: Path, name: str, x: np.ndarray, index: pd.DataFrame) -> 
 
 
 def train_job(scenario: str, method: str, seed: int, training: dict, objects: tuple,
-              data_seed: int) -> pd.DataFrame:
+              data_seed: int, shape: dict) -> pd.DataFrame:
     """One training job on the scenario's sets: its per-set table (topgrasp.evaluate), with
     `top_easy`: 1 where a set's top pick is its easy positive (look-alike scenarios), 0 where
     the set has one and the pick is another, NaN elsewhere."""
     with tempfile.TemporaryDirectory() as folder:
         train = split_files(Path(folder), "train",
-                            *study_like_sets(scenario, objects[0], seed=data_seed))
-        x, index = study_like_sets(scenario, objects[1], seed=data_seed + 1)
+                            *study_like_sets(scenario, objects[0], seed=data_seed, **shape))
+        x, index = study_like_sets(scenario, objects[1], seed=data_seed + 1, **shape)
         test = split_files(Path(folder), "test", x, index)
         result = train_and_score(methods.get(method), scenario, 0, seed, train, test,
                                  training, training["device"])
@@ -78,9 +78,10 @@ def train_job(scenario: str, method: str, seed: int, training: dict, objects: tu
 
 
 def control(scenarios, method_names, seeds, training, objects=(26, 14), data_seed=0,
-            jobs=1) -> pd.DataFrame:
-    """Every (scenario, method, seed) job, `jobs` at a time: their per-set tables."""
-    tasks = [(s, m, k, training, objects, data_seed)
+            jobs=1, shape=STUDY_SHAPE) -> pd.DataFrame:
+    """Every (scenario, method, seed) job, `jobs` at a time: their per-set tables. `shape`:
+    views, hypotheses per set and template size (study_like_sets)."""
+    tasks = [(s, m, k, training, objects, data_seed, shape)
              for s in scenarios for m in method_names for k in seeds]
     with ProcessPoolExecutor(jobs) as pool:
         tables = list(pool.map(train_job, *zip(*tasks, strict=True)))

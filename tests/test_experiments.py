@@ -62,3 +62,25 @@ def test_knobs_train_every_knob_on_a_runs_data_and_resume(smoke_runs, tmp_path, 
     stamps = {p: p.stat().st_mtime_ns for p in tmp_path.glob("*.parquet")}
     assert knobs.main(args) == 0  # a second call trains nothing again
     assert {p: p.stat().st_mtime_ns for p in tmp_path.glob("*.parquet")} == stamps
+
+
+def test_positive_control_ours_beats_the_cnn_on_uninformative_look_alikes():
+    """The paper's case, small (16 views of 16×16 templates, 10 training and 6 test objects,
+    400 steps): in every set with a positive an easy one, and look-alike positives that look
+    like plain negatives. Through the real training job, τ by cross-validation: OURS beats
+    the CNN with its paired interval above zero. Measured: OURS 0.99, CNN 0.84, +0.15
+    [+0.08, +0.22]; at study size, 3 seeds: +0.10 [+0.08, +0.13] (docs/learning.md)."""
+    from topgrasp.config import load_config
+    from topgrasp.evaluate import paired_table
+
+    control = load("positive_control")
+    config = load_config()
+    training = {**config["training"], "threads": 1}
+    for block in ("classifier", "ranking"):
+        training[block] = {**training[block], "steps": 400}
+    sets = control.control(["lookalike_plain"], ["cnn", "ranking"], [0], training, (10, 6),
+                           shape={"views": 16, "per_set": 45, "size": 16})
+    settings = {**config["evaluation"], "precision_at": 1}
+    (row,) = paired_table(sets[sets["split"] == "test"], [("ranking", "top1", "cnn", "top1")],
+                          settings, seed=0).itertuples()
+    assert row.low > 0, row

@@ -18,6 +18,7 @@ report); the decision AUROC (does the top score tell the sets whose pick is posi
 those without a positive?); and cv_top1, top-1 of the training objects' out-of-fold scores.
 docs/learning.md defines every column."""
 
+import functools
 import json
 
 import numpy as np
@@ -125,8 +126,7 @@ def per_set(rows: pd.DataFrame, threshold: float, max_k: int,
                         "top_y": top["y"], "top_p": top["p"], "oracle_p": sets["p"].max(),
                         "random_p": sets["p"].mean(), "has_positive": sets["positive"].any()})
     decision = out["top_score"], out["top_y"] > 0, out["has_positive"]
-    out["predicted"], out["top1"] = decide(*decision, threshold)
-    out["predicted_positive"] = out["predicted"]
+    out["predicted_positive"], out["top1"] = decide(*decision, threshold)
     best = choose_threshold(rows["score"], rows["set"], rows["y"])
     out["top1_best_tau"] = decide(*decision, best)[1]
     out["predicted_positive_natural"], out["top1_natural"] = decide(
@@ -175,19 +175,24 @@ def metric_names(max_k: int) -> list[str]:
     return [*SET_METRICS, *(f"precision_at_{k}" for k in range(1, max_k + 1))]
 
 
-def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed: int):
+def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed: int,
+                      statistics: dict | None = None):
     """Per (group, stand-off, method, metric) of per-set rows `test` (columns group, standoff,
     method, seed, set, object and `names`): the mean over seeds and its bootstrap interval
-    over the group's objects, the same resampled objects for every method. Returns the rows
-    (SUMMARY_COLUMNS) and, per (group, stand-off), {(method, metric): (value, resampled)}."""
+    over the group's objects, the same resampled objects for every method. `statistics`:
+    further metrics that are not a mean of one column, name -> f(sets, objects, weights) ->
+    (value, resampled), as intervals.seed_mean. Returns the rows (SUMMARY_COLUMNS) and, per
+    (group, stand-off), {(method, metric): (value, resampled)}."""
+    measures = {name: functools.partial(column_mean, name) for name in names}
+    measures.update(statistics or {})
     summary, samples_of = [], {}
     for (group, standoff), part in test.groupby(["group", "standoff"], sort=True):
         objects = np.sort(part["object"].unique())
         weights = intervals.object_weights(len(objects), settings["bootstrap"], seed)
         samples = samples_of[group, standoff] = {}
         for method, mine in part.groupby("method", sort=True):
-            for name in names:
-                point, resampled = intervals.seed_mean(mine, name, objects, weights)
+            for name, measure in measures.items():
+                point, resampled = measure(mine, objects, weights)
                 samples[method, name] = point, resampled
                 low, high = intervals.percentile_interval(resampled, settings["confidence"])
                 summary.append({"group": group, "standoff": standoff, "method": method,
@@ -197,31 +202,23 @@ def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed
     return pd.DataFrame(summary, columns=SUMMARY_COLUMNS), samples_of
 
 
-def summarize_auroc(test: pd.DataFrame, settings: dict, seed: int) -> pd.DataFrame:
-    """decision_auroc per (group, stand-off, method) of per-set rows `test`: the AUROC of the
-    top score between the sets whose top pick is positive and the sets without a positive
-    (sets whose pick misses an existing positive are left out), the mean over seeds, with its
-    interval over the same resampled objects as every other metric."""
-    rows = []
-    for (group, standoff), part in test.groupby(["group", "standoff"], sort=True):
-        objects = np.sort(part["object"].unique())
-        weights = intervals.object_weights(len(objects), settings["bootstrap"], seed)
-        for method, mine in part.groupby("method", sort=True):
-            points, resampled = [], []
-            for _, one in mine.groupby("seed", sort=True):
-                index = np.searchsorted(objects, one["object"].to_numpy())
-                point, again = intervals.resampled_auroc(
-                    one["top_score"].to_numpy(float), index, one["top_y"].to_numpy() > 0,
-                    one["has_positive"].to_numpy() == 0, weights)
-                points.append(point)
-                resampled.append(again)
-            low, high = intervals.percentile_interval(np.mean(resampled, axis=0),
-                                                      settings["confidence"])
-            rows.append({"group": group, "standoff": standoff, "method": method,
-                         "metric": "decision_auroc", "value": float(np.mean(points)),
-                         "low": low, "high": high, "seeds": mine["seed"].nunique(),
-                         "objects": len(objects), "sets": mine["set"].nunique()})
-    return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
+def column_mean(column: str, sets: pd.DataFrame, objects, weights):
+    """The mean over seeds of a per-set column (intervals.seed_mean)."""
+    return intervals.seed_mean(sets, column, objects, weights)
+
+
+def decision_auroc(sets: pd.DataFrame, objects: np.ndarray, weights: np.ndarray):
+    """The AUROC of the top score between the sets whose top pick is positive and the sets
+    without a positive (sets whose pick misses an existing positive are left out), the mean
+    over seeds: (value, resampled), over the same resampled objects as every other metric."""
+    points, resampled = [], []
+    for _, one in sets.groupby("seed", sort=True):
+        point, again = intervals.resampled_auroc(
+            one["top_score"].to_numpy(float), np.searchsorted(objects, one["object"].to_numpy()),
+            one["top_y"].to_numpy() > 0, one["has_positive"].to_numpy() == 0, weights)
+        points.append(point)
+        resampled.append(again)
+    return float(np.mean(points)), np.mean(resampled, axis=0)
 
 
 def summarize(sets: pd.DataFrame, settings: dict, seed: int):
@@ -232,10 +229,9 @@ def summarize(sets: pd.DataFrame, settings: dict, seed: int):
     (the same resampled objects for every method)."""
     test = sets[sets["split"] == "test"]
     summary, samples_of = summarize_metrics(test, metric_names(settings["precision_at"]),
-                                            settings, seed)
+                                            settings, seed, {"decision_auroc": decision_auroc})
     cv_top1 = summarize_metrics(sets[sets["split"] == "train"], ["top1"], settings, seed)[0]
-    summary = pd.concat([summary, summarize_auroc(test, settings, seed),
-                         cv_top1.assign(metric="cv_top1")], ignore_index=True)
+    summary = pd.concat([summary, cv_top1.assign(metric="cv_top1")], ignore_index=True)
     differences = []
     for (group, standoff), samples in samples_of.items():
         for protocol, baseline_metric in PROTOCOLS.items():

@@ -55,7 +55,7 @@ def method_picks(scores: pd.DataFrame) -> pd.DataFrame:
     test = sets[sets["split"] == "test"]
     return pd.DataFrame({"set": test["set"], "object": test["object"],
                          "grasp_id": test["top_grasp"],
-                         "predicted": test["predicted"].astype(float)})[PICK_COLUMNS]
+                         "predicted": test["predicted_positive"]})[PICK_COLUMNS]
 
 
 def reference_picks(index: pd.DataFrame, standoff: int, seeds: dict) -> dict:

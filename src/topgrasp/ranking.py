@@ -167,6 +167,11 @@ def eq7_loss(scores: torch.Tensor, idx: np.ndarray, state: "TopRankSampler") -> 
 # ---------------------------------------------------------------------------------------------
 
 
+def share_of(error: np.ndarray, stale: np.ndarray) -> float:
+    """Staleness' share Σe / Σ(error + e) of the sampling weight (TopRankSampler)."""
+    return float(stale.sum() / (error.sum() + stale.sum()))
+
+
 class TopRankSampler:
     """Holds what Eq. 7 needs between steps and draws each mini-batch (paper Sec. V-B, Fig. 3).
 
@@ -200,6 +205,7 @@ class TopRankSampler:
         self.best_pos, self.best_neg = np.full(s, -1), np.full(s, -1)
         self.iteration = 0
         self.count_history: list[tuple[int, int, int]] = []
+        self.drawn_staleness_share = float("nan")  # set by each sample()
         self._refresh(np.arange(s))
 
     def update(self, idx, scores, iteration: int) -> None:
@@ -249,8 +255,7 @@ class TopRankSampler:
     def staleness_share(self) -> float:
         """The share of the sampling weight that staleness holds, Σe / Σ(error + e): the chance
         that a single draw is made by staleness rather than by the loss."""
-        error, stale = self.weight_parts()
-        return float(stale.sum() / (error.sum() + stale.sum()))
+        return share_of(*self.weight_parts())
 
     def probabilities(self) -> np.ndarray:
         w = self.weights()
@@ -263,7 +268,9 @@ class TopRankSampler:
         the n largest w / E, E ~ Exp(1) i.i.d., are distributed like n successive draws without
         replacement, as Generator.choice(p=..., replace=False) draws them, in one O(N) pass."""
         n = min(self.batch_size, len(self.y))
-        keys = self.weights() / self.rng.standard_exponential(len(self.y))
+        error, stale = self.weight_parts()
+        self.drawn_staleness_share = share_of(error, stale)  # what this batch was drawn by
+        keys = (error + stale) / self.rng.standard_exponential(len(self.y))
         return np.sort(np.argpartition(-keys, n - 1)[:n])
 
 

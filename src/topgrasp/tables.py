@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 
 from topgrasp import methods
-from topgrasp.evaluate import HEADLINE, PROTOCOLS, summarize_metrics
+from topgrasp.evaluate import HEADLINE, PROTOCOLS, natural_threshold, summarize_metrics
 from topgrasp.methods import BASELINES, OURS
 from topgrasp.sources import GROUPS
 
@@ -117,7 +117,7 @@ def protocols_table(summary, differences, standoff: int) -> pd.DataFrame:
     for letter, (protocol, metric) in zip("ab", PROTOCOLS.items(), strict=True):
         share = "predicted_positive" + metric.removeprefix("top1")
         for method, row in ROWS.items():
-            natural = metric != "top1" and methods.get(method).natural_threshold is not None
+            natural = metric != "top1" and natural_threshold(method) is not None
             how = "natural threshold" if natural else "τ cross-validated"
             table[f"({letter}) {row}, {how}"] = {
                 g: predicted_cell(found, (g, standoff, method), metric, share) for g in GROUPS}

@@ -93,7 +93,6 @@ def train_eq7(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: int 
     state = TopRankSampler(set_id, y, batch_size, offset, rate, seed, top_n)
 
     def step(k, device):
-        stale = state.staleness_share()
         idx = state.sample()
         scores = model(batch(x, idx, device))
         total = eq7_loss(scores, idx, state)
@@ -102,7 +101,7 @@ def train_eq7(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: int 
         state.update(idx, scores, k)
         _, fewest, most = state.count_history[-1]
         return {"loss": total.item() / len(idx), "min_updates": fewest, "max_updates": most,
-                "staleness_share": stale}
+                "staleness_share": state.drawn_staleness_share}
 
     name = "ranking (paper)" if top_n == 1 else f"top-{top_n} ranking"
     return _train(model, steps, name, step, lr, weight_decay, seed, device, log, log_every)

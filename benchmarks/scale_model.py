@@ -24,7 +24,7 @@ adds this code's ("after"):
 | grasps | grasp hypotheses (contact points x rolls x 2 stand-offs) |
 | simulate | hypotheses x trials |
 | templates | views x hypotheses |
-| train (per job) | 1 (fixed optimizer steps) to its group's templates (scoring, forest) |
+| train (per job) | its optimizer steps (CNN-type methods), else its training templates |
 
 Per-object costs spread widely (bench_population.py: a simulate job costs what its object's
 successful trials cost), and a target's objects are not mixed like the measured ones (the
@@ -36,9 +36,12 @@ the target's settings): on many cores the longest job, not the mean, bounds a st
 time.
 
 Training is counted per job (methods x groups x stand-offs x seeds, the methods resolved as the
-Snakefile does), each from the measured jobs of its method, not per object; its projection is a
-range, from a fixed cost per job (fixed optimizer steps) to one that grows with the group's
-templates, as one run cannot tell the fixed from the data-bound part of a job.
+Snakefile does), each from the measured jobs of its method: a fixed part plus a part that
+grows with the job's work, fitted as a line through the method's measured jobs. A CNN-type
+job's work is its optimizer steps, which the config sets (`steps` per model, or `epochs`
+passes over each model's training templates, so that groups of other sizes do other work);
+the forest's and LambdaRank's is the group's training templates, projected from the measured
+ones per training object.
 
 Disk is scaled the same way from the sizes of each output folder. Prints Markdown tables.
 
@@ -55,7 +58,8 @@ import pandas as pd
 
 from topgrasp import methods
 from topgrasp.config import load_config_file
-from topgrasp.sources import list_objects
+from topgrasp.methods.cnn import steps
+from topgrasp.sources import GROUPS, list_objects
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA_STAGES = ("preprocess", "render", "grasps", "simulate", "templates")
@@ -76,10 +80,67 @@ DISK = {"meshes": "preprocess", "views": "render", "grasps": "grasps", "labels":
 
 
 def training_jobs(config: dict) -> list:
-    """The method of each training job of `config` (groups x stand-offs x seeds each)."""
+    """(method, group) of each training job of `config` (stand-offs x seeds of each)."""
     training = config["training"]
-    per_method = 4 * len(training.get("standoffs", [0, 1])) * len(training["seeds"])
-    return [method for method in methods.configured(training) for _ in range(per_method)]
+    repeats = len(training["standoffs"]) * len(training["seeds"])
+    return [(method, group) for method in methods.configured(training) for group in GROUPS
+            for _ in range(repeats)]
+
+
+def training_work(config: dict, method: str, hypotheses: float) -> float:
+    """What a training job's cost grows with. A method with a step budget (a config block
+    with `steps`: the CNN-type methods) costs its optimizer steps, summed over its fold models
+    and the final one (cnn.steps: `steps` each, or `epochs` passes over each model's rows);
+    any other (the forest, LambdaRank) its `hypotheses` training rows."""
+    training = config["training"]
+    block = next((training[name] for name in methods.get(method).config
+                  if "steps" in training.get(name, {})), None)
+    if block is None:
+        return float(hypotheses)
+    folds = training["cv_folds"]
+    return float(folds * steps(block, hypotheses * (folds - 1) / folds)
+                 + steps(block, hypotheses))
+
+
+def training_rows(results: Path, measured: dict, target: dict) -> tuple[pd.Series, pd.Series]:
+    """Training hypotheses per group: measured (the run's dataset statistics) and projected to
+    `target`: scaled by its training objects per group (objects x (1 - test fraction)) and
+    its templates per object, each against the measured config's."""
+    def training_objects(config):
+        groups = list_objects(config)["group"].value_counts().reindex(GROUPS, fill_value=0)
+        return groups * (1 - config["split"]["test_fraction"])
+
+    stats = pd.read_csv(results / "dataset" / "stats.csv")
+    rows = stats[stats["split"] == "train"].set_index("group")["hypotheses"]
+    scale = work(target)["templates"] / work(measured)["templates"]
+    ratio = training_objects(target) / training_objects(measured).replace(0, np.nan)
+    return rows, (rows * ratio * scale).reindex(GROUPS).fillna(0)
+
+
+def project_training(seconds: pd.Series, results: Path, measured: dict,
+                     target: dict) -> np.ndarray:
+    """Projected seconds of every target training job: per method, a fixed part plus a part
+    that grows with its work (training_work), fitted on the measured jobs of that method (a
+    line through its groups' jobs; through zero where they all did the same work), a method
+    not measured from all jobs per unit of work. A benchmark file is
+    {method}_{group}_standoff{s}_seed{n} (a method's name may hold "_", a group's not)."""
+    measured_rows, target_rows = training_rows(results, measured, target)
+    parts = seconds.index.str.rsplit("_", n=3)
+    jobs = pd.DataFrame({"method": parts.str[0], "group": parts.str[1], "s": seconds.values})
+    jobs["work"] = [training_work(measured, m, measured_rows.get(g, 0))
+                    for m, g in zip(jobs["method"], jobs["group"], strict=True)]
+    fits = {}
+    for method, part in jobs.groupby("method"):
+        if part["work"].nunique() > 1:
+            slope, intercept = np.polyfit(part["work"], part["s"], 1)
+            if slope > 0 and intercept > 0:
+                fits[method] = (intercept, slope)
+                continue
+        fits[method] = (0.0, part["s"].sum() / part["work"].sum())
+    overall = (0.0, jobs["s"].sum() / jobs["work"].sum())
+    return np.array([fixed + per_work * training_work(target, method, target_rows[group])
+                     for method, group in training_jobs(target)
+                     for fixed, per_work in [fits.get(method, overall)]])
 
 
 def folder_bytes(path: Path) -> int:
@@ -122,18 +183,8 @@ def project(results: Path, measured: dict, target: dict, fixed: dict,
                "p90": seconds.quantile(0.9), "max": seconds.max(),
                "core-h measured": seconds.sum() / 3600, "work factor": factor}
         if stage == "train":
-            # Methods differ tenfold (LambdaRank against the CNNs): each job is projected from
-            # the measured jobs of its method, a method not measured from all of them. A
-            # benchmark file is {method}_{group}_standoff{s}_seed{n} (a method's name may
-            # hold "_", a group's not).
-            by_method = seconds.groupby(seconds.index.str.rsplit("_", n=3).str[0]).mean()
-            projected = pd.Series(training_jobs(target)).map(by_method).fillna(
-                seconds.mean()).to_numpy()
-            # A training job's templates grow with the objects per group and each object's.
-            upper = (len(target_kinds) / len(measured_kinds) * w_target["templates"]
-                     / w_measured["templates"])
-            row["core-h target, if data-bound"] = projected.sum() * upper / 3600
-            longest = seconds.max()
+            projected = project_training(seconds, results, measured, target)
+            longest = projected.max()
         else:
             f = fixed.get(stage, 0.0)
             variable = (seconds - measured_fixed.get(stage, 0.0)).clip(lower=0)
@@ -142,7 +193,6 @@ def project(results: Path, measured: dict, target: dict, fixed: dict,
         row.update({"jobs target": len(projected), "core-h target": projected.sum() / 3600,
                     "target s per job: median": np.median(projected),
                     "target longest": longest})
-        row.setdefault("core-h target, if data-bound", row["core-h target"])
         rows.append(row)
     table = pd.DataFrame(rows)
     disk = []
@@ -191,10 +241,9 @@ def main() -> None:
               f"{shown(args.results)}; "
               f"projected: {Path(target_path).name} ({n_target} objects).\n")
         print(table.to_markdown(index=False, floatfmt=".3g"))
-        low, high = sorted(table[["core-h target", "core-h target, if data-bound"]].sum())
         data = table[table["stage"].isin(DATA_STAGES)]
         longest = data.loc[data["target longest"].idxmax()]
-        print(f"\nProjected total: {low:.1f} to {high:.1f} core-hours (measured run: "
+        print(f"\nProjected total: {table['core-h target'].sum():.1f} core-hours (measured run: "
               f"{table['core-h measured'].sum():.2f}); data stages "
               f"{data['core-h target'].sum():.1f} core-hours, longest data job "
               f"{longest['target longest']:.0f} s ({longest['stage']}). The data stages spread "

@@ -12,3 +12,13 @@ grasps:
   rolls: 8
 simulation:
   trials: 10
+# The schema's budget and both stand-offs (config.yaml's demonstration settings undone).
+training:
+  standoffs: [0, 1]
+  classifier: {epochs: null}
+  ranking: {epochs: null}
+  listnet: {epochs: null}
+execution:
+  trials: 10
+closed_loop:
+  views: 8

@@ -12,11 +12,11 @@ grasps:
   rolls: 2
 simulation:
   trials: 2
+# Training: the default's 10 passes (config.yaml) over these few templates; both stand-offs,
+# so that the second one's outputs are tested too.
 training:
+  standoffs: [0, 1]
   cv_folds: 2
-  classifier: {steps: 30}
-  ranking: {steps: 30}
-  listnet: {steps: 30}
   lambdarank: {rounds: 10}
   forest: {trees: 10}
 execution:

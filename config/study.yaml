@@ -12,6 +12,14 @@ split:
 training:
   seeds: [0, 1, 2]
   standoffs: [0]
+  # The schema's budget, 1,500 steps a model (config.yaml's demonstration budget undone).
+  classifier: {epochs: null}
+  ranking: {epochs: null}
+  listnet: {epochs: null}
+execution:
+  trials: 10
+closed_loop:
+  views: 8
 simulation:
   # The shapes as decomposed, as the study's figures in the README were made; the default
   # bound (8 pieces) changes the labels of lego, mug and shape_sorter (docs/simulation.md).

@@ -3,6 +3,7 @@
 from pathlib import Path
 
 import pytest
+import yaml
 
 from topgrasp.config import load_config_file, reference_markdown, schema_keys
 
@@ -33,3 +34,15 @@ def test_configuration_reference_is_in_step_with_the_schema():
 def test_shipped_configs_are_valid(name):
     config = load_config_file(ROOT / "config" / name)
     assert config["labels"]["threshold"] == 0.9
+
+
+@pytest.mark.parametrize("name", ["study", "paper"])
+def test_experiment_configs_undo_the_demonstration_settings(name):
+    """Snakemake layers a --configfile over config/config.yaml: every setting the default
+    trades for time (its budget, stand-offs, execution trials) must not reach an experiment,
+    whose settings are the schema's but where the file says otherwise."""
+    from topgrasp.config import load_config
+
+    path = ROOT / "config" / f"{name}.yaml"
+    own = yaml.safe_load(path.read_text())
+    assert load_config_file(path) == load_config(own)

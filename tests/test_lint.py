@@ -20,3 +20,20 @@ def test_linter_is_clean(tmp_path, command):
         command = [*command, "--directory", str(tmp_path)]
     result = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+
+
+def _pins(path) -> dict:
+    """name -> version of every `name==version` line (names as pip normalises them)."""
+    pins = {}
+    for line in path.read_text().splitlines():
+        if "==" in line and not line.startswith("#"):
+            name, version = line.split("==")
+            pins[name.strip().lower().replace("_", "-")] = version.strip()
+    return pins
+
+
+def test_lock_holds_every_pinned_requirement_at_its_version():
+    """setup.sh installs environment.lock as it is: it must be environment.txt's resolution
+    (`workflow/scripts/setup.sh --lock` regenerates it)."""
+    wanted, locked = _pins(ROOT / "environment.txt"), _pins(ROOT / "environment.lock")
+    assert {name: locked.get(name) for name in wanted} == wanted

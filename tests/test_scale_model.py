@@ -19,22 +19,42 @@ def write_benchmark(path: Path, seconds: float, cpu: float) -> None:
     path.write_text("s\th:m:s\tmax_rss\tcpu_time\n" f"{seconds}\t0:00:01\t1.0\t{cpu}\n")
 
 
+def write_stats(results: Path, hypotheses: dict) -> None:
+    """A dataset statistics file: `hypotheses` training rows per group."""
+    rows = [f"{group},train,2,4,{n},1,0.1" for group, n in hypotheses.items()]
+    (results / "dataset").mkdir(parents=True, exist_ok=True)
+    (results / "dataset" / "stats.csv").write_text(
+        "group,split,objects,sets,hypotheses,positives,data_ratio\n" + "\n".join(rows) + "\n")
+
+
 def test_jobs_cost_their_wall_seconds_and_training_is_projected_per_method(tmp_path):
     config = load_config_file(ROOT / "config" / "smoke.yaml")
     config["training"]["methods"] = ["cnn", "lambdarank"]
+    config["training"]["classifier"] = {**config["training"]["classifier"], "epochs": 2}
     objects = list_objects(config)["object"]
     for name in objects:
         # Snakemake's cpu_time misses the end of long jobs: the model must read `s`.
         write_benchmark(tmp_path / "benchmarks" / "simulate" / f"{name}.tsv", 12.0, 3.0)
-    write_benchmark(tmp_path / "benchmarks" / "train" / "cnn_small_standoff0_seed0.tsv", 100, 1)
+    # cnn: 2 passes, 2 folds: a group of 640 rows makes 2·ceil(2·320/64) + ceil(2·640/64) = 40
+    # steps, one of 1280 rows 80; its jobs cost 5 s + 0.5 s a step.
+    write_stats(tmp_path, {"bottles": 640, "small": 1280, "medium": 640, "large": 640})
+    write_benchmark(tmp_path / "benchmarks" / "train" / "cnn_small_standoff0_seed0.tsv", 45, 1)
+    write_benchmark(tmp_path / "benchmarks" / "train" / "cnn_bottles_standoff0_seed0.tsv", 25, 1)
     write_benchmark(tmp_path / "benchmarks" / "train" / "lambdarank_small_standoff0_seed0.tsv",
                     10, 1)
+    assert scale_model.training_work(config, "cnn", 640) == 40
+    assert scale_model.training_work(config, "lambdarank", 640) == 640
     table, _, _, _ = scale_model.project(tmp_path, config, config, {"simulate": 2.0},
                                          {"simulate": 2.0})
     rows = table.set_index("stage")
     assert rows.loc["simulate", "core-h measured"] == pytest.approx(12.0 * len(objects) / 3600)
     assert rows.loc["simulate", "core-h target"] == pytest.approx(12.0 * len(objects) / 3600)
     jobs = scale_model.training_jobs(config)
-    per_method = 4 * len(config["training"]["standoffs"]) * len(config["training"]["seeds"])
-    assert sorted(set(jobs)) == ["cnn", "lambdarank"] and len(jobs) == 2 * per_method
-    assert rows.loc["train", "core-h target"] == pytest.approx((100 + 10) * per_method / 3600)
+    repeats = len(config["training"]["standoffs"]) * len(config["training"]["seeds"])
+    assert sorted({method for method, _ in jobs}) == ["cnn", "lambdarank"]
+    assert len(jobs) == 2 * 4 * repeats
+    # The target is the measured config: each group as measured (a group's training
+    # templates here are 2 objects' own), LambdaRank at 10 s per 1280 rows.
+    cnn = 25 + 45 + 25 + 25
+    lambdarank = 10 / 1280 * (640 + 1280 + 640 + 640)
+    assert rows.loc["train", "core-h target"] == pytest.approx((cnn + lambdarank) * repeats / 3600)

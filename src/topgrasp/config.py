@@ -22,8 +22,17 @@ def load_config(overrides: dict | None = None) -> dict:
     return config
 
 
+DEFAULT_CONFIG = SCHEMA_PATH.parents[2] / "config" / "config.yaml"
+
+
 def load_config_file(path, overrides: dict | None = None) -> dict:
-    config = yaml.safe_load(Path(path).read_text()) or {}
+    """The config Snakemake builds for `snakemake --configfile path`: the embedded default
+    (config/config.yaml, the Snakefile's configfile), `path` merged over it key by key, then
+    `overrides` (whole top-level keys); validated, defaults filled in."""
+    from snakemake.utils import update_config
+
+    config = yaml.safe_load(DEFAULT_CONFIG.read_text()) or {}
+    update_config(config, yaml.safe_load(Path(path).read_text()) or {})
     for key, value in (overrides or {}).items():
         config[key] = value
     return load_config(config)

@@ -19,6 +19,10 @@ All in CPU seconds of the job's process (torch on one thread: on an idle core CP
 time agree), so that other work on the machine does not enter the figures.
 
     python benchmarks/bench_train_cost.py [--group medium] [--data results/dataset]
+        [--configfile config/config.yaml]
+
+`--configfile` gives the jobs another config's training settings (e.g. config/study.yaml's
+1,500 steps a model against the default's 10 passes), on the same data.
 
 With `--before REV` it times each method's whole job instead, under that git revision and
 this checkout side by side (taking turns, best of `--repeat`), and checks that both kept the
@@ -69,7 +73,7 @@ class Timers:
         setattr(owner, name, timed)
 
 
-def job(argv: list, out: Path) -> None:
+def job(argv: list, out: Path, configfile: str) -> None:
     """In the child process: import, wrap, run the job, write the timings to `out`."""
     start = time.process_time()
     import torch
@@ -93,7 +97,7 @@ def job(argv: list, out: Path) -> None:
         (tracking.JobRun, "params", "MLflow"), (tracking.JobRun, "artifact", "MLflow"),
     ]:
         timers.wrap(owner, name, label)
-    config = load_config_file(ROOT / "config" / "config.yaml")
+    config = load_config_file(configfile)
     tracking.start_invocation(config, "bench_train_cost")  # a store in this folder
     begin = time.process_time()
     cli.main(argv)
@@ -164,13 +168,16 @@ def main() -> None:
     parser.add_argument("--before", help="a git revision: compare its whole jobs with this "
                         "checkout's instead of timing the parts")
     parser.add_argument("--repeat", type=int, default=3, help="with --before: best of these")
+    parser.add_argument("--configfile", type=Path, default=ROOT / "config" / "config.yaml",
+                        help="the config whose training settings the jobs get (layered over "
+                             "the default as Snakemake does)")
     args = parser.parse_args()
     if not (args.data / "stats.csv").exists():
         print(f"no training arrays in {args.data}: run `snakemake -j2 all` first")
         return
     from topgrasp.config import load_config_file
 
-    config = load_config_file(ROOT / "config" / "config.yaml")
+    config = load_config_file(args.configfile)
     print(f"one training job per method: group {args.group}, stand-off 0, seed 0, "
           f"{config['training']['cv_folds']} cross-validation models + the final one, "
           f"1 thread; data {args.data}")
@@ -185,7 +192,7 @@ def main() -> None:
             out = Path(tmp) / "timings.json"
             code = (f"import sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); "
                     f"import bench_train_cost as b; from pathlib import Path; "
-                    f"b.job({argv!r}, Path({str(out)!r}))")
+                    f"b.job({argv!r}, Path({str(out)!r}), {str(args.configfile)!r})")
             subprocess.run([sys.executable, "-c", code], cwd=tmp, check=True,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             results[method] = json.loads(out.read_text())

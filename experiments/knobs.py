@@ -9,8 +9,8 @@ to the methods it names, the CNN and OURS otherwise at the config's settings:
 - dense: exact Eq. 6, a full pass every step (OURS only; the CNN is the paper's);
 - rate_passes: Eq. 8's b as one pass over each model's data (OURS only);
 - equal_passes: every model of a job gets the passes the final model makes today,
-  epochs = steps · batch_size / N (both CNNs);
-- steps4x: four times the steps (both CNNs).
+  epochs = steps · batch_size / N (both CNNs; a config in passes already is);
+- steps4x: four times the budget, steps or passes (both CNNs).
 Each job's per-set table and final training history are kept under --out, so an interrupted
 study resumes where it stopped. Prints per group and knob OURS − CNN in top-1 (paired over
 the same resampled test objects, mean over seeds), both methods' top-1, precision@1,
@@ -55,15 +55,20 @@ SHOWN = ("top1", "precision_at_1", "predicted_positive", "decision_auroc")
 
 def settings_for(training: dict, overrides: dict, hypotheses: int) -> dict:
     """`training` with a knob's overrides for one method; "pass" is the final model's
-    passes under today's steps, "4x" four times the configured steps."""
+    passes under the block's budget (its `epochs`, or what its `steps` make on the group's
+    `hypotheses`), "4x" four times the budget in its own unit (steps or epochs)."""
     out = dict(training)
     for block, keys in overrides.items():
-        out[block] = dict(training[block])
+        own = training[block]
+        out[block] = dict(own)
+        in_passes = own.get("epochs") is not None
         for key, value in keys.items():
             if value == "pass":
-                value = training[block]["steps"] * training[block]["batch_size"] / hypotheses
+                value = (own["epochs"] if in_passes
+                         else own["steps"] * own["batch_size"] / hypotheses)
             elif value == "4x":
-                value = 4 * training[block]["steps"]
+                key = "epochs" if in_passes else "steps"
+                value = 4 * own[key]
             out[block][key] = value
     return out
 

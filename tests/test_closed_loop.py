@@ -9,11 +9,10 @@ import numpy as np
 import open3d as o3d
 import pandas as pd
 import pytest
-import yaml
 from helpers import ROOT
 
 from topgrasp.closed_loop import unseen_viewpoints, unseen_views
-from topgrasp.config import load_config
+from topgrasp.config import load_config_file
 from topgrasp.geometry import fibonacci_sphere
 from topgrasp.sources import object_seed
 
@@ -33,7 +32,7 @@ def test_unseen_viewpoints_lie_on_the_sphere_and_are_not_the_training_ones():
 def test_each_closed_loop_grasp_is_what_topgrasp_predict_returns(smoke_runs, tmp_path):
     results = smoke_runs[0] / "results"
     rows = pd.read_csv(results / "closed_loop.csv")
-    config = load_config(yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text()))
+    config = load_config_file(ROOT / "config" / "smoke.yaml")
     views_per_object = config["closed_loop"]["views"]
     test = pd.read_csv(results / "dataset" / "split.csv").query("split == 'test'")
     assert set(rows["object"]) <= set(test["object"])

@@ -40,11 +40,11 @@ def run_on(tmp_path_factory, meshes: dict, *targets):
     for name, make in meshes.items():
         make(folder / name)
     workdir = tmp_path_factory.mktemp("run")
-    # The smoke config, training only what Table 5 needs (the paper's three methods at
-    # stand-off 0): this file tests the meshes; the smoke runs test every method.
+    # The smoke config, training one method at stand-off 0 (Table 5's other cells are n/a):
+    # this file tests the meshes; the smoke runs test every method.
     training = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())["training"]
     config = write_config(workdir / "config.yaml", training={
-        **training, "methods": ["forest", "cnn", "ranking"], "standoffs": [0]})
+        **training, "methods": ["ranking"], "standoffs": [0]})
     snakemake(workdir, "-j2", *targets, "--config", f"mesh_dir={folder}", configfile=config)
     assert not list(workdir.rglob("PWNED")) and not list(folder.parent.rglob("PWNED"))
     return workdir / "results"

@@ -56,7 +56,7 @@ def test_rulegraph_picture_is_in_step_with_the_workflow(tmp_path):
 
 
 PER_OBJECT_RULES = ("preprocess", "render", "grasps", "simulate", "templates")
-REPRODUCED = [*DATA_FILES, "results/table5.csv", "results/table5_standoff1.csv",
+REPRODUCED = [*DATA_FILES, "results/table5.csv",
               "results/evaluation/summary.csv", "results/metrics_table.csv",
               "results/methods_table.csv", "results/execution.csv",
               "results/execution_table.csv", "results/closed_loop.csv"]
@@ -313,12 +313,30 @@ def test_number_of_views_reruns_rendering_onward_not_meshes_or_simulation(smoke_
     assert rerun["render"] == 8
 
 
+def same_rows_for_shared_standoffs(first, second) -> None:
+    """Two tables written by the report, exactly equal where both runs trained: a table with
+    a stand-off column is compared on the stand-offs the second run holds, any other byte for
+    byte."""
+    if first.read_bytes() == second.read_bytes():
+        return
+    ours, theirs = pd.read_csv(first), pd.read_csv(second)
+    column = next((c for c in ("standoff", "stand-off") if c in ours.columns), None)
+    assert column is not None, f"{first.name} differs"
+    shared = ours[ours[column].isin(theirs[column].unique())].reset_index(drop=True)
+    pd.testing.assert_frame_equal(shared, theirs, check_exact=True, obj=first.name)
+
+
 @pytest.mark.slow
-def test_same_config_and_seed_give_byte_identical_data_and_table5(smoke_runs):
+def test_same_seed_gives_byte_identical_data_and_the_same_tables(smoke_runs):
     first, second = smoke_runs
     files = sorted(p.relative_to(first) for pattern in REPRODUCED for p in first.glob(pattern))
-    # catalog, grasps and robustness, the Table 5s, evaluation, metrics and methods tables,
-    # executed picks and their table, the closed loop's views
-    assert len(files) == 1 + 2 * 8 + 2 + 3 + 3
+    # catalog, grasps and robustness, Table 5 (stand-off 0; the second run trained no other),
+    # evaluation, metrics and methods tables, executed picks and their table, the closed
+    # loop's views
+    assert len(files) == 1 + 2 * 8 + 1 + 3 + 3
     for relative in files:
-        assert (first / relative).read_bytes() == (second / relative).read_bytes(), relative
+        if relative.parts[1] in ("grasps", "robustness") or relative.name in ("catalog.csv",
+                                                                              "table5.csv"):
+            assert (first / relative).read_bytes() == (second / relative).read_bytes(), relative
+        else:
+            same_rows_for_shared_standoffs(first / relative, second / relative)

@@ -22,7 +22,7 @@ pip_way() {
 uv_way() {
     "$PYTHON" -m venv "$scratch/uv"
     PIP_CACHE_DIR="$scratch/uv-cache" "$scratch/uv/bin/python" -m pip install -q uv==0.13.8
-    UV_CACHE_DIR="$scratch/uv-cache" "$scratch/uv/bin/uv" pip install -q --no-deps \
+    UV_CACHE_DIR="$scratch/uv-cache" "$scratch/uv/bin/uv" pip install -q --no-deps --compile-bytecode \
         --python "$scratch/uv/bin/python" --find-links "$links" -r environment.lock
 }
 packages() { "$1/bin/python" -m pip freeze --exclude-editable 2>/dev/null \

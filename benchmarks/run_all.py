@@ -8,6 +8,7 @@ machines are noisy, the ratios are the figures. Run on a quiet machine.
 The scaling run generates the default config's data twice (about 15 minutes on 2 cores); the
 population benchmark simulates every object of the default config (about 8 minutes); the
 training-cost benchmark and the scale model read a finished `snakemake -j2 all` in results/.
+The set-up benchmark (`bash benchmarks/bench_setup.sh`, two fresh installs) is not run here.
 """
 
 import argparse
@@ -24,6 +25,7 @@ BENCHMARKS = [
     ("Rendering", "bench_render.py"),
     ("Templates", "bench_templates.py"),
     ("Training", "bench_training.py"),
+    ("Training step against its bound", "bench_step_bound.py"),
     ("Training job cost", "bench_train_cost.py"),
     ("Parallel scaling", "bench_scaling.py"),
     ("Scale model", "scale_model.py"),

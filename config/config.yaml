@@ -12,11 +12,11 @@ sources:
 training:
   standoffs: [0]  # Table 5's stand-off; [0, 1] adds the second one's table
   # A budget that follows the data: each model of a job (the fold models and the final one)
-  # gets 5 passes over its own training hypotheses (the schema's 1,500 steps are 27 to 41).
-  classifier: {epochs: 5}
-  ranking: {epochs: 5}
-  listnet: {epochs: 5}
+  # gets 10 passes over its own training hypotheses (the schema's 1,500 steps are 27 to 41).
+  classifier: {epochs: 10}
+  ranking: {epochs: 10}
+  listnet: {epochs: 10}
 execution:
-  trials: 3
+  trials: 5
 closed_loop:
   views: 4

@@ -12,7 +12,7 @@ grasps:
   rolls: 2
 simulation:
   trials: 2
-# Training: the default's 5 passes (config.yaml) over these few templates; both stand-offs,
+# Training: the default's 10 passes (config.yaml) over these few templates; both stand-offs,
 # so that the second one's outputs are tested too.
 training:
   standoffs: [0, 1]

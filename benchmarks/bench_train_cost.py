@@ -42,6 +42,9 @@ from collections import defaultdict
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+# A job should spend most of its time learning: its fixed costs (start-up, MLflow, scoring,
+# the model file) at most as much as its optimizer steps, on the default config's data.
+LEARNING_TARGET = 0.5
 PARTS = ("start-up", "data", "forward", "backward", "optimizer", "sampler", "scoring",
          "model file", "MLflow", "other")
 
@@ -205,9 +208,12 @@ def main() -> None:
     for method in args.methods:
         r = results[method]
         learning = sum(r["parts"].get(k, 0.0) for k in ("forward", "backward", "optimizer"))
+        share = learning / r["wall"]
         print(f"{method}: {r['wall']:.1f} CPU s, learning (forward + backward + optimizer) "
-              f"{learning:.1f} s = {learning / r['wall']:.0%}; {r['calls'].get('optimizer', 0)} "
-              f"optimizer steps, {r['calls'].get('scoring', 0)} scoring calls")
+              f"{learning:.1f} s = {share:.0%} (target >= {LEARNING_TARGET:.0%})"
+              f"{'' if share >= LEARNING_TARGET else '  NOT MET'}; "
+              f"{r['calls'].get('optimizer', 0)} optimizer steps, "
+              f"{r['calls'].get('scoring', 0)} scoring calls")
 
 
 if __name__ == "__main__":

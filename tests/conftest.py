@@ -1,4 +1,5 @@
 import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -22,17 +23,21 @@ def rng():
 
 @pytest.fixture(scope="session")
 def smoke_runs(tmp_path_factory):
-    """The smoke pipeline, run twice from scratch in two directories (shared by test files):
-    the first as config/smoke.yaml is, the second training stand-off 0 alone, which is all
-    the reproducibility test needs of it (the same data, and the same rows of every table
-    for the stand-off both trained) at about two thirds of the first's jobs.
+    """The smoke pipeline (config/smoke.yaml) from scratch, and a second run for the
+    reproducibility test that shares the first's data: a copy of the first (with Snakemake's
+    records), its training and everything after it run again, for stand-off 0 alone. That the
+    data themselves come out byte-identical from scratch is what test_interrupt.py's two runs
+    check against the first.
 
     While developing, TOPGRASP_SMOKE_RUNS=DIR1:DIR2 reuses two finished runs instead."""
     if os.environ.get("TOPGRASP_SMOKE_RUNS"):
         return [Path(d) for d in os.environ["TOPGRASP_SMOKE_RUNS"].split(":")]
-    first, second = tmp_path_factory.mktemp("first"), tmp_path_factory.mktemp("second")
+    first = tmp_path_factory.mktemp("first")
     snakemake(first, "-j2", "all")
+    second = tmp_path_factory.mktemp("second") / "run"
+    shutil.copytree(first, second, symlinks=True)
     training = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())["training"]
-    config = write_config(second / "standoff0.yaml", training={**training, "standoffs": [0]})
-    snakemake(second, "-j2", "all", configfile=config)
+    config = write_config(second.parent / "standoff0.yaml",
+                          training={**training, "standoffs": [0]})
+    snakemake(second, "-j2", "all", "--forcerun", "train", configfile=config)
     return [first, second]

@@ -333,10 +333,15 @@ def test_classifier_is_deterministic_and_logs():
     runs, logged = [], []
     for _ in range(2):
         model = small_cnn(4)
-        history = train_classifier(model, x, y, steps=12, batch_size=8, seed=4,
+        history = train_classifier(model, x, y, steps=12, batch_size=8, seed=4, log_every=10,
                                    log=lambda step, m: logged.append((step, m["loss"])))
         runs.append((history, predict(model, x)))
     assert runs[0][0] == runs[1][0]
     np.testing.assert_array_equal(runs[0][1], runs[1][1])
     assert [s for s, _ in logged] == [10, 10]
     assert logged[0][1] == runs[0][0]["loss"][9]
+    # By default a curve has at most 100 points: every step of a short training.
+    steps = []
+    train_classifier(small_cnn(4), x, y, steps=12, batch_size=8, seed=4,
+                     log=lambda step, m: steps.append(step))
+    assert steps == list(range(1, 13))

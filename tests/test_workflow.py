@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from helpers import DATA_FILES, ROOT, snakemake, write_config
+from helpers import ROOT, snakemake, write_config
 
 from topgrasp import methods
 
@@ -56,7 +56,7 @@ def test_rulegraph_picture_is_in_step_with_the_workflow(tmp_path):
 
 
 PER_OBJECT_RULES = ("preprocess", "render", "grasps", "simulate", "templates")
-REPRODUCED = [*DATA_FILES, "results/table5.csv",
+REPRODUCED = ["results/table5.csv",
               "results/evaluation/summary.csv", "results/metrics_table.csv",
               "results/methods_table.csv", "results/execution.csv",
               "results/execution_table.csv", "results/closed_loop.csv"]
@@ -327,16 +327,20 @@ def same_rows_for_shared_standoffs(first, second) -> None:
 
 
 @pytest.mark.slow
-def test_same_seed_gives_byte_identical_data_and_the_same_tables(smoke_runs):
+def test_same_seed_gives_the_same_models_and_tables(smoke_runs):
+    """Training onward, run again on the same data (the data's own reproducibility from
+    scratch: test_interrupt.py), gives byte-identical scores and Table 5 and the same rows
+    in every table for the stand-off both runs trained."""
     first, second = smoke_runs
+    scores = sorted(p.relative_to(first) for p in first.glob("results/scores/*/*standoff0*"))
+    assert len(scores) == len(methods.registry()) * 4
+    for relative in scores:
+        # Trained again (the copy kept the first run's times), to the same bytes.
+        assert (second / relative).stat().st_mtime > (first / relative).stat().st_mtime
+        assert (first / relative).read_bytes() == (second / relative).read_bytes(), relative
     files = sorted(p.relative_to(first) for pattern in REPRODUCED for p in first.glob(pattern))
-    # catalog, grasps and robustness, Table 5 (stand-off 0; the second run trained no other),
-    # evaluation, metrics and methods tables, executed picks and their table, the closed
-    # loop's views
-    assert len(files) == 1 + 2 * 8 + 1 + 3 + 3
+    # Table 5 (stand-off 0; the second run trained no other), evaluation, metrics and
+    # methods tables, executed picks and their table, the closed loop's views
+    assert len(files) == 1 + 3 + 3
     for relative in files:
-        if relative.parts[1] in ("grasps", "robustness") or relative.name in ("catalog.csv",
-                                                                              "table5.csv"):
-            assert (first / relative).read_bytes() == (second / relative).read_bytes(), relative
-        else:
-            same_rows_for_shared_standoffs(first / relative, second / relative)
+        same_rows_for_shared_standoffs(first / relative, second / relative)

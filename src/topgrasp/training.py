@@ -8,8 +8,10 @@
 - `train_listnet`: ListNet's listwise top-1 cross-entropy on batches of whole sets.
 
 The loss in the history is the mean per hypothesis evaluated in the step. `log(step, metrics)`
-is called every `log_every` steps with the latest entry of each history list."""
+is called every `log_every` steps with the latest entry of each history list (by default
+every ceil(steps / 100): a curve of at most 100 points, one per step for a short training)."""
 
+import math
 import sys
 from collections.abc import Callable
 
@@ -28,6 +30,8 @@ from topgrasp.ranking import (
     whole_set_batches,
 )
 
+CURVE_POINTS = 100  # at most this many logged points of a training curve, by default
+
 
 def _setup(model: torch.nn.Module, seed: int, device) -> torch.device:
     """Seed torch, prefer deterministic kernels, move the model; returns the device."""
@@ -41,10 +45,11 @@ def _setup(model: torch.nn.Module, seed: int, device) -> torch.device:
 
 def _train(model: torch.nn.Module, steps: int, name: str, step: Callable, lr: float,
            weight_decay: float, seed: int, device, log: Callable | None,
-           log_every: int) -> dict:
+           log_every: int | None) -> dict:
     """The loop every objective shares. `step(k, device)` computes step k's loss and its
     gradient (backward) and returns that step's history entries, e.g. {"loss": 0.3}."""
     device = _setup(model, seed, device)
+    log_every = log_every or max(1, math.ceil(steps / CURVE_POINTS))
     optimizer = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
     history = {}
     # Steps 1..steps, with a progress bar in the job's log (stderr), at most every 10 s.
@@ -61,7 +66,8 @@ def _train(model: torch.nn.Module, steps: int, name: str, step: Callable, lr: fl
 
 def train_classifier(model: torch.nn.Module, x, y, steps: int, batch_size: int = 64,
                      lr: float = 1e-3, weight_decay: float = 1e-4, seed: int = 0,
-                     device="cpu", log: Callable | None = None, log_every: int = 10) -> dict:
+                     device="cpu", log: Callable | None = None,
+                     log_every: int | None = None) -> dict:
     """The CNN baseline: BCE with logits on targets (y + 1) / 2, uniform mini-batches (a fresh
     seeded permutation of all hypotheses per epoch), Adam. Returns {"loss": [per step]}."""
     rng = np.random.default_rng(seed)
@@ -84,7 +90,7 @@ def train_classifier(model: torch.nn.Module, x, y, steps: int, batch_size: int =
 def train_eq7(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: int = 64,
               lr: float = 1e-3, weight_decay: float = 1e-4, offset: float = 5.0,
               rate: float = 50.0, seed: int = 0, device="cpu", log: Callable | None = None,
-              log_every: int = 10, top_n: int = 1) -> dict:
+              log_every: int | None = None, top_n: int = 1) -> dict:
     """The ranking CNN as the paper trains it: Eq. 7 on mini-batches of `batch_size` drawn by
     `TopRankSampler` (offset o, rate b of Eq. 8); `top_n` > 1: its top-n generalisation (see
     TopRankSampler). History per step: "loss", "min_updates", "max_updates" (Fig. 6) and
@@ -131,7 +137,7 @@ def _dense_eq6_backward(model: torch.nn.Module, x, set_id, y, device: torch.devi
 
 def train_eq6_dense(model: torch.nn.Module, x, set_id, y, steps: int, lr: float = 1e-3,
                     weight_decay: float = 1e-4, seed: int = 0, device="cpu",
-                    log: Callable | None = None, log_every: int = 10) -> dict:
+                    log: Callable | None = None, log_every: int | None = None) -> dict:
     """Eq. 6 on all hypotheses every step, exact maxima (paper Sec. V: the costly baseline)."""
     set_id, y = np.asarray(set_id), np.asarray(y)
     return _train(model, steps, "ranking (dense)",
@@ -156,7 +162,7 @@ def _train_on_batches(model: torch.nn.Module, x, set_id, y, steps: int, name: st
 
 def train_eq6_naive(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: int = 64,
                     lr: float = 1e-3, weight_decay: float = 1e-4, seed: int = 0, device="cpu",
-                    log: Callable | None = None, log_every: int = 10) -> dict:
+                    log: Callable | None = None, log_every: int | None = None) -> dict:
     """Eq. 6 on `naive_set_batches`, maxima within the batch (paper Sec. V)."""
     batches = naive_set_batches(set_id, y, batch_size, np.random.default_rng(seed))
     return _train_on_batches(model, x, set_id, y, steps, "ranking (naive)", batches,
@@ -166,7 +172,7 @@ def train_eq6_naive(model: torch.nn.Module, x, set_id, y, steps: int, batch_size
 
 def train_listnet(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: int = 64,
                   lr: float = 1e-3, weight_decay: float = 1e-4, seed: int = 0, device="cpu",
-                  log: Callable | None = None, log_every: int = 10) -> dict:
+                  log: Callable | None = None, log_every: int | None = None) -> dict:
     """ListNet's top-1 cross-entropy with Eq. 6's calibration terms (`ranking.listnet_loss`) on
     batches of whole sets of about `batch_size` hypotheses (`ranking.whole_set_batches`)."""
     batches = whole_set_batches(set_id, batch_size, np.random.default_rng(seed))
@@ -178,7 +184,7 @@ def train_listnet(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: 
 def train_ranking(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: int = 64,
                   lr: float = 1e-3, weight_decay: float = 1e-4, offset: float = 5.0,
                   rate: float = 50.0, seed: int = 0, device="cpu", sampler: str = "paper",
-                  log: Callable | None = None, log_every: int = 10) -> dict:
+                  log: Callable | None = None, log_every: int | None = None) -> dict:
     """The ranking CNN with the objective the sampler names: "paper" (train_eq7), "dense"
     (train_eq6_dense, `batch_size` unused) or "naive" (train_eq6_naive)."""
     common = dict(lr=lr, weight_decay=weight_decay, seed=seed, device=device, log=log,

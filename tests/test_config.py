@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from topgrasp.config import load_config_file, reference_markdown, schema_keys
+from topgrasp.config import load_config, load_config_file, reference_markdown, schema_keys
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -41,8 +41,6 @@ def test_experiment_configs_undo_the_demonstration_settings(name):
     """Snakemake layers a --configfile over config/config.yaml: every setting the default
     trades for time (its budget, stand-offs, execution trials) must not reach an experiment,
     whose settings are the schema's but where the file says otherwise."""
-    from topgrasp.config import load_config
-
     path = ROOT / "config" / f"{name}.yaml"
     own = yaml.safe_load(path.read_text())
     assert load_config_file(path) == load_config(own)

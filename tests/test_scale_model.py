@@ -53,8 +53,8 @@ def test_jobs_cost_their_wall_seconds_and_training_is_projected_per_method(tmp_p
     repeats = len(config["training"]["standoffs"]) * len(config["training"]["seeds"])
     assert sorted({method for method, _ in jobs}) == ["cnn", "lambdarank"]
     assert len(jobs) == 2 * 4 * repeats
-    # The target is the measured config: each group as measured (a group's training
-    # templates here are 2 objects' own), LambdaRank at 10 s per 1280 rows.
+    # The target is the measured config: each group's templates as measured, LambdaRank at
+    # 10 s per 1280 rows.
     cnn = 25 + 45 + 25 + 25
     lambdarank = 10 / 1280 * (640 + 1280 + 640 + 640)
     assert rows.loc["train", "core-h target"] == pytest.approx((cnn + lambdarank) * repeats / 3600)

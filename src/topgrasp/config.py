@@ -11,6 +11,7 @@ from pathlib import Path
 import yaml
 
 SCHEMA_PATH = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
+DEFAULT_CONFIG = SCHEMA_PATH.parents[2] / "config" / "config.yaml"  # the Snakefile's configfile
 
 
 def load_config(overrides: dict | None = None) -> dict:
@@ -20,9 +21,6 @@ def load_config(overrides: dict | None = None) -> dict:
     config = copy.deepcopy(overrides or {})
     validate(config, str(SCHEMA_PATH))
     return config
-
-
-DEFAULT_CONFIG = SCHEMA_PATH.parents[2] / "config" / "config.yaml"
 
 
 def load_config_file(path, overrides: dict | None = None) -> dict:

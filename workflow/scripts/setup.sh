@@ -12,7 +12,9 @@ if [ "${1:-}" = "--lock" ]; then
     scratch=$(mktemp -d)
     "$PYTHON" -m venv "$scratch"
     "$scratch/bin/python" -m pip install -q -r environment.txt
-    { sed -n '1,3p' environment.lock
+    { echo "# environment.txt as pip resolves it on Python 3.11 (pip freeze of a fresh .venv): every package"
+      echo "# and version, for workflow/scripts/setup.sh to install without resolving. Regenerate after"
+      echo "# changing environment.txt: workflow/scripts/setup.sh --lock"
       # The CPU build's local version (+cpu) is what a find-links folder holds, not a pin.
       "$scratch/bin/python" -m pip freeze --exclude-editable | sed 's/^torch==\([^+]*\)+cpu$/torch==\1/'
     } > environment.lock.new

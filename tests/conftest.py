@@ -26,8 +26,8 @@ def smoke_runs(tmp_path_factory):
     """The smoke pipeline (config/smoke.yaml) from scratch, and a second run for the
     reproducibility test that shares the first's data: a copy of the first (with Snakemake's
     records), its training and everything after it run again, for stand-off 0 alone. That the
-    data themselves come out byte-identical from scratch is what test_interrupt.py's two runs
-    check against the first.
+    data themselves come out byte-identical from scratch is what test_interrupt.py's run
+    checks against the first.
 
     While developing, TOPGRASP_SMOKE_RUNS=DIR1:DIR2 reuses two finished runs instead."""
     if os.environ.get("TOPGRASP_SMOKE_RUNS"):

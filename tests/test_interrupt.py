@@ -1,7 +1,8 @@
-"""An interrupted run (SIGTERM, and separately SIGKILL of the whole process group) in the
-middle of simulation, started again, ends with the same bytes as an uninterrupted run.
+"""A run interrupted twice in the middle of simulation, first by SIGTERM, then, started again,
+by SIGKILL of the whole process group, and started once more, ends with the same bytes as an
+uninterrupted run. (One run for both signals: each interruption costs a data run.)
 
-The interrupted runs go up to the training input (results/dataset), which every later
+The interrupted run goes up to the training input (results/dataset), which every later
 stage reads; that training and Table 5 are reproducible is tested on the full smoke runs."""
 
 import os
@@ -22,43 +23,49 @@ def command(workdir):
             "--configfile", str(ROOT / "config" / "smoke.yaml")]
 
 
-def interrupted_then_finished(workdir, sig):
-    job = subprocess.Popen(command(workdir), stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL, start_new_session=True)
+def interrupt_in_simulation(workdir, run, sig):
+    """Start `run`, send `sig` to its process group in the middle of a simulate job that
+    started after this call (one log more than before), and wait for it to end."""
+    logs = workdir / "logs" / "simulate"
+    before = len(list(logs.glob("*.log")))
+    job = subprocess.Popen(run, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                           start_new_session=True)
     deadline = time.monotonic() + 300
-    while not list((workdir / "logs" / "simulate").glob("*.log")):
-        assert job.poll() is None, "the run ended before simulation started"
+    while len(list(logs.glob("*.log"))) <= before:
+        assert job.poll() is None, "the run ended before a new simulate job started"
         assert time.monotonic() < deadline
         time.sleep(0.05)
     time.sleep(0.3)  # in the middle of a simulate job
     os.killpg(job.pid, sig)
     job.wait(timeout=120)
-    assert job.returncode != 0, "the run finished before it could be interrupted"
-    # Nothing half-written may pass as an output. After SIGKILL Snakemake could not clean up:
-    # it refuses to go on, naming the way out (--unlock for its lock, or --rerun-incomplete
-    # for the jobs it was running, whichever it finds first); then both are given.
+    assert job.returncode != 0, f"the run finished before it could be interrupted ({sig!r})"
+
+
+def again_after_sigkill(workdir) -> list:
+    """After SIGKILL Snakemake could not clean up: it refuses to go on, naming the way out
+    (--unlock for its lock, or --rerun-incomplete for the jobs it was running, whichever it
+    finds first); then both are given. Nothing half-written may pass as an output."""
     again = command(workdir)
-    if sig == signal.SIGKILL:
-        refused = subprocess.run(again, capture_output=True, text=True, timeout=300)
-        said = refused.stderr + refused.stdout
-        assert refused.returncode != 0 and ("--unlock" in said or "--rerun-incomplete" in said)
-        subprocess.run([*again, "--unlock"], check=True, capture_output=True, timeout=300)
-        again = [*again, "--rerun-incomplete"]
-    finished = subprocess.run(again, capture_output=True, text=True, timeout=2400)
-    assert finished.returncode == 0, finished.stderr[-3000:]
-    return workdir
+    refused = subprocess.run(again, capture_output=True, text=True, timeout=300)
+    said = refused.stderr + refused.stdout
+    assert refused.returncode != 0 and ("--unlock" in said or "--rerun-incomplete" in said)
+    subprocess.run([*again, "--unlock"], check=True, capture_output=True, timeout=300)
+    return [*again, "--rerun-incomplete"]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
-def test_interrupted_run_ends_byte_identical(tmp_path, smoke_runs, sig):
+def test_a_run_interrupted_by_sigterm_then_sigkill_ends_byte_identical(tmp_path, smoke_runs):
     reference = smoke_runs[0]
-    workdir = interrupted_then_finished(tmp_path, sig)
+    interrupt_in_simulation(tmp_path, command(tmp_path), signal.SIGTERM)
+    interrupt_in_simulation(tmp_path, command(tmp_path), signal.SIGKILL)
+    finished = subprocess.run(again_after_sigkill(tmp_path), capture_output=True, text=True,
+                              timeout=2400)
+    assert finished.returncode == 0, finished.stderr[-3000:]
     files = sorted(p.relative_to(reference) for pattern in FINAL_FILES
                    for p in reference.glob(pattern))
     assert len(files) > 20
     for relative in files:
-        assert (workdir / relative).read_bytes() == (reference / relative).read_bytes(), relative
-    leftovers = [p for p in (workdir / "results").rglob(".*")
+        assert (tmp_path / relative).read_bytes() == (reference / relative).read_bytes(), relative
+    leftovers = [p for p in (tmp_path / "results").rglob(".*")
                  if p.is_file() and p.name != ".snakemake_timestamp"]  # Snakemake's own
     assert not leftovers, leftovers

@@ -4,7 +4,7 @@ keep-going: true
 printshellcmds: false
 rerun-incomplete: true
 rerun-triggers: [mtime, params, input, code]
-# The ILP scheduler re-solves over every ready job each round: on the study config (800
-# jobs) Snakemake's own process spent 2.8 s of CPU per finished job with it, 1.3 to 2.0 s
-# with greedy (the same run, restarted).
+# The ILP scheduler re-solves over every ready job each round, so on a large DAG (the study
+# config's) Snakemake's own process spends more CPU per finished job with it than with
+# greedy (docs/benchmarks.md, "Scheduler").
 scheduler: greedy

@@ -12,10 +12,9 @@ grasps:
   rolls: 2
 simulation:
   trials: 2
-# Training: the default's 10 passes (config.yaml) over these few templates; both stand-offs,
-# so that the second one's outputs are tested too.
+# Training: the default's 10 passes and stand-off 0 (config.yaml) over these few templates.
+# (The second stand-off's outputs are tested on the user-mesh run, tests/test_user_meshes.py.)
 training:
-  standoffs: [0, 1]
   cv_folds: 2
   lambdarank: {rounds: 10}
   forest: {trees: 10}

@@ -4,8 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
-from helpers import ROOT, snakemake, write_config
+from helpers import snakemake
 
 from topgrasp.config import load_config
 
@@ -25,9 +24,9 @@ def rng():
 def smoke_runs(tmp_path_factory):
     """The smoke pipeline (config/smoke.yaml) from scratch, and a second run for the
     reproducibility test that shares the first's data: a copy of the first (with Snakemake's
-    records), its training and everything after it run again, for stand-off 0 alone. That the
-    data themselves come out byte-identical from scratch is what test_interrupt.py's run
-    checks against the first.
+    records) in which every method's training of one group (RETRAINED_GROUP), and everything
+    after it, runs again. That the data themselves come out byte-identical from scratch is
+    what test_interrupt.py's run checks against the first.
 
     While developing, TOPGRASP_SMOKE_RUNS=DIR1:DIR2 reuses two finished runs instead."""
     if os.environ.get("TOPGRASP_SMOKE_RUNS"):
@@ -36,8 +35,11 @@ def smoke_runs(tmp_path_factory):
     snakemake(first, "-j2", "all")
     second = tmp_path_factory.mktemp("second") / "run"
     shutil.copytree(first, second, symlinks=True)
-    training = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())["training"]
-    config = write_config(second.parent / "standoff0.yaml",
-                          training={**training, "standoffs": [0]})
-    snakemake(second, "-j2", "all", "--forcerun", "train", configfile=config)
+    retrained = [str(p.relative_to(first)) for p in
+                 sorted(first.glob(f"results/scores/*/{RETRAINED_GROUP}_*.parquet"))]
+    snakemake(second, "-j2", "all", "--forcerun", *retrained)
     return [first, second]
+
+
+# The smoke group the reproducibility run trains again: positives in both of its splits.
+RETRAINED_GROUP = "small"

@@ -40,11 +40,12 @@ def run_on(tmp_path_factory, meshes: dict, *targets):
     for name, make in meshes.items():
         make(folder / name)
     workdir = tmp_path_factory.mktemp("run")
-    # The smoke config, training one method at stand-off 0 (Table 5's other cells are n/a):
-    # this file tests the meshes; the smoke runs test every method.
+    # The smoke config, training one method (Table 5's other cells are n/a) at both
+    # stand-offs: this file tests the meshes and the second stand-off's outputs; the smoke
+    # runs test every method.
     training = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())["training"]
     config = write_config(workdir / "config.yaml", training={
-        **training, "methods": ["ranking"], "standoffs": [0]})
+        **training, "methods": ["ranking"], "standoffs": [0, 1]})
     snakemake(workdir, "-j2", *targets, "--config", f"mesh_dir={folder}", configfile=config)
     assert not list(workdir.rglob("PWNED")) and not list(folder.parent.rglob("PWNED"))
     return workdir / "results"
@@ -68,6 +69,19 @@ def test_good_meshes_go_through_every_stage(user_run):
         assert len(labels) > 0 and labels["trials"].gt(0).all()
         assert len(pd.read_parquet(user_run / "templates" / f"{name}.parquet")) > 0
     assert (user_run / "table5.md").exists()
+
+
+@pytest.mark.slow
+def test_the_second_standoff_is_trained_executed_and_reported(user_run):
+    for name in ("table5_standoff1.csv", "table5_standoff1.md", "table5_standoff1.png"):
+        assert (user_run / name).stat().st_size > 0, name
+    assert "stand-off 1" in (user_run / "table5_standoff1.md").read_text()
+    summary = pd.read_csv(user_run / "evaluation" / "summary.csv")
+    assert set(summary.loc[summary["method"] == "ranking", "standoff"]) == {0, 1}
+    executed = pd.read_csv(user_run / "execution.csv")
+    assert set(executed["standoff"]) == {0, 1}
+    assert "stand-off 1" in (user_run / "execution_table.md").read_text()
+    assert list((user_run / "models" / "ranking").glob("*_standoff1_seed0.model"))
 
 
 @pytest.mark.slow

@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from conftest import RETRAINED_GROUP
 from helpers import ROOT, snakemake, write_config
 
 from topgrasp import methods
@@ -115,14 +116,14 @@ def test_smoke_run_logs_exactly_one_child_run_per_job(smoke_runs):
     sets = by_name["sets"]
     assert "bottles/train/data_ratio" in sets.data.metrics
     assert [a.path for a in client.list_artifacts(sets.info.run_id)] == ["stats.csv"]
-    # rules; methods x groups x stand-offs
-    assert len(jobs) == 15 and jobs["train"] == jobs["execute"] == len(methods.registry()) * 4 * 2
+    # rules; methods x groups (stand-off 0 alone)
+    assert len(jobs) == 15 and jobs["train"] == jobs["execute"] == len(methods.registry()) * 4
     assert by_name["execute/ranking/small/0/0"].data.metrics["trials"] > 0
     assert "success_rate/random" in by_name["closed_loop/small/0/0"].data.metrics
     assert "executed/ranking/small/standoff0" in parents[0].data.metrics
     evaluate = by_name["evaluate"].data.metrics
     assert {"top1/ranking/small/standoff0", "top1/ranking/small/standoff0/low",
-            "precision_at_5/forest/large/standoff1/high"} <= set(evaluate)
+            "precision_at_5/forest/large/standoff0/high"} <= set(evaluate)
     train = by_name["train/ranking/small/0/0"].data
     assert {"tau", "cv_top1"} <= set(train.metrics) and "seed" not in train.metrics
     assert train.params["seed"] == "0" and train.params["standoff"] == "0"
@@ -153,7 +154,7 @@ def test_smoke_run_writes_training_arrays_and_statistics(smoke_runs):
 @pytest.mark.slow
 def test_smoke_run_writes_table5_metrics_and_figures(smoke_runs):
     results = smoke_runs[0] / "results"
-    for name in ("table5.csv", "table5.md", "table5.png", "table5_standoff1.md", "fig6.png",
+    for name in ("table5.csv", "table5.md", "table5.png", "fig6.png",
                  "table5_intervals.png", "metrics_table.csv", "metrics_table.md",
                  "methods_table.csv", "methods_table.md", "execution.csv",
                  "execution_table.csv", "execution_table.md", "execution_intervals.png",
@@ -194,7 +195,7 @@ def test_kept_scores_cover_every_hypothesis_and_evaluate_recomputes_tau(smoke_ru
 def test_snakemake_report_holds_the_results_with_captions(smoke_runs):
     snakemake(smoke_runs[0], "--report", "results/report.html")
     html = (smoke_runs[0] / "results" / "report.html").read_text()
-    for name in ("table5.png", "table5_standoff1.png", "table5_intervals.png", "fig6.png",
+    for name in ("table5.png", "table5_intervals.png", "fig6.png",
                  "stats.csv", "summary.csv", "templates_duck.png"):
         assert name in html, name
     for caption in ("The paper's Table 5 for this run", "The paper's Fig. 6",
@@ -230,13 +231,13 @@ def test_ranking_learning_rate_reruns_only_its_methods_training_and_the_tables(s
     training["ranking"] = {**training.get("ranking", {}), "lr": 0.005}
     rerun = jobs_to_run(smoke_runs[0], training=training)
     # The methods that read the ranking block (ranking, and topn, which shares its settings),
-    # times groups x stand-offs.
+    # times groups (stand-off 0 alone).
     readers = [m for m in methods.registry().values() if "ranking" in m.config]
     assert [m.name for m in readers] == ["ranking", "topn"]
     # Their executions rerun too, never another method's.
     # (The closed loop of each group and stand-off runs every model of it.)
-    assert rerun == Counter({"train": len(readers) * 4 * 2, "execute": len(readers) * 4 * 2,
-                             "closed_loop": 4 * 2, "evaluate": 1, "report": 1, "all": 1})
+    assert rerun == Counter({"train": len(readers) * 4, "execute": len(readers) * 4,
+                             "closed_loop": 4, "evaluate": 1, "report": 1, "all": 1})
 
 
 @pytest.mark.slow
@@ -271,8 +272,8 @@ def test_decision_diagnostics_come_from_the_kept_scores_alone(smoke_runs):
 @pytest.mark.slow
 def test_execution_trials_rerun_execute_and_report_never_training(smoke_runs):
     rerun = jobs_to_run(smoke_runs[0], execution={"trials": 4})
-    jobs = len(methods.registry()) * 4 * 2
-    assert rerun == Counter({"execute": jobs, "execute_references": 4 * 2, "closed_loop": 4 * 2,
+    jobs = len(methods.registry()) * 4
+    assert rerun == Counter({"execute": jobs, "execute_references": 4, "closed_loop": 4,
                              "report": 1, "all": 1})
 
 
@@ -313,34 +314,24 @@ def test_number_of_views_reruns_rendering_onward_not_meshes_or_simulation(smoke_
     assert rerun["render"] == 8
 
 
-def same_rows_for_shared_standoffs(first, second) -> None:
-    """Two tables written by the report, exactly equal where both runs trained: a table with
-    a stand-off column is compared on the stand-offs the second run holds, any other byte for
-    byte."""
-    if first.read_bytes() == second.read_bytes():
-        return
-    ours, theirs = pd.read_csv(first), pd.read_csv(second)
-    column = next((c for c in ("standoff", "stand-off") if c in ours.columns), None)
-    assert column is not None, f"{first.name} differs"
-    shared = ours[ours[column].isin(theirs[column].unique())].reset_index(drop=True)
-    pd.testing.assert_frame_equal(shared, theirs, check_exact=True, obj=first.name)
-
-
 @pytest.mark.slow
 def test_same_seed_gives_the_same_models_and_tables(smoke_runs):
-    """Training onward, run again on the same data (the data's own reproducibility from
-    scratch: test_interrupt.py), gives byte-identical scores and Table 5 and the same rows
-    in every table for the stand-off both runs trained."""
+    """Every method's training of one group, run again on the same data with everything
+    after it (the data's own reproducibility from scratch: test_interrupt.py), gives
+    byte-identical scores, Table 5 and tables."""
     first, second = smoke_runs
-    scores = sorted(p.relative_to(first) for p in first.glob("results/scores/*/*standoff0*"))
-    assert len(scores) == len(methods.registry()) * 4
+    scores = sorted(p.relative_to(first) for p in first.glob("results/scores/*/*.parquet"))
+    retrained = [p for p in scores if p.name.startswith(f"{RETRAINED_GROUP}_")]
+    assert len(scores) == len(methods.registry()) * 4 and len(retrained) * 4 == len(scores)
     for relative in scores:
-        # Trained again (the copy kept the first run's times), to the same bytes.
-        assert (second / relative).stat().st_mtime > (first / relative).stat().st_mtime
+        # The copy kept the first run's times: the retrained ones are newer, to the same bytes.
+        newer = (second / relative).stat().st_mtime > (first / relative).stat().st_mtime
+        assert newer == (relative in retrained), relative
         assert (first / relative).read_bytes() == (second / relative).read_bytes(), relative
     files = sorted(p.relative_to(first) for pattern in REPRODUCED for p in first.glob(pattern))
-    # Table 5 (stand-off 0; the second run trained no other), evaluation, metrics and
-    # methods tables, executed picks and their table, the closed loop's views
+    # Table 5, evaluation, metrics and methods tables, executed picks and their table, the
+    # closed loop's views, all written again from the retrained scores
     assert len(files) == 1 + 3 + 3
     for relative in files:
-        same_rows_for_shared_standoffs(first / relative, second / relative)
+        assert (second / relative).stat().st_mtime > (first / relative).stat().st_mtime
+        assert (first / relative).read_bytes() == (second / relative).read_bytes(), relative

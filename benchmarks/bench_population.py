@@ -38,8 +38,10 @@ import numpy as np
 import pandas as pd
 import pybullet as p
 
+from topgrasp.collision import read_pieces
 from topgrasp.config import load_config, load_config_file
-from topgrasp.simulate import GraspSimulator, perturbations, read_pieces, trial_poses
+from topgrasp.grasps import Grasp, pose_arrays
+from topgrasp.simulate import GraspSimulator, Outcome, perturbations, trial_poses
 from topgrasp.sources import list_objects
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -50,17 +52,17 @@ CONTACT_GRASPS = 8  # grasps whose trials also count contacts (a second, instrum
 
 
 def sample_poses(results: Path, row, config: dict, grasps: int) -> list:
-    """The trials (pos, quat, friction) of a seeded sample of the object's grasps, with the
+    """The trials (pose, friction) of a seeded sample of the object's grasps, with the
     perturbations its simulate job draws for them (drawn for all its grasps, as it does)."""
     table = pd.read_parquet(results / "grasps" / f"{row.object}.parquet")
     offsets, rotvecs, friction = perturbations(len(table), config,
                                                np.random.default_rng(int(row.seed)))
     chosen = np.sort(np.random.default_rng(0).choice(len(table), min(grasps, len(table)),
                                                      replace=False))
-    positions = table[["pos_x", "pos_y", "pos_z"]].to_numpy(float)
-    quats = table[["quat_x", "quat_y", "quat_z", "quat_w"]].to_numpy(float)
-    return [pose for g in chosen for pose in trial_poses(positions[g], quats[g], offsets[g],
-                                                         rotvecs[g], friction[g])], len(table)
+    positions, quats = pose_arrays(table)
+    poses = [pose for g in chosen for pose in trial_poses(Grasp(positions[g], quats[g]),
+                                                          offsets[g], rotvecs[g], friction[g])]
+    return poses, len(table)
 
 
 def contacts_per_step(sim: GraspSimulator, poses: list) -> float:
@@ -69,7 +71,7 @@ def contacts_per_step(sim: GraspSimulator, poses: list) -> float:
 
     def counted(**kwargs):
         real(**kwargs)
-        counts.append(len(p.getContactPoints(sim.hand, sim.object,
+        counts.append(len(p.getContactPoints(sim.hand.body, sim.object.body,
                                              physicsClientId=sim.client)))
 
     p.stepSimulation = counted  # GraspSimulator.trial looks it up on each call
@@ -93,9 +95,9 @@ def measure(urdf: Path, poses: list, config: dict, contact_trials: int) -> dict:
             times.append(time.process_time() - start)
         contacts = contacts_per_step(sim, poses[:contact_trials])
     steps = np.array([r[1] for r in results])
-    success = np.array([r[0] == "success" for r in results])
+    success = np.array([r[0] == Outcome.SUCCESS for r in results])
     return {"setup": setup, "loop": sum(times), "times": np.array(times), "steps": steps,
-            "success": success, "failed": np.array([r[0] not in ("success", "invalid")
+            "success": success, "failed": np.array([r[0] not in (Outcome.SUCCESS, Outcome.INVALID)
                                                     for r in results]),
             "contacts": contacts}
 

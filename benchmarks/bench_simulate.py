@@ -23,7 +23,8 @@ import trimesh
 
 from topgrasp.config import load_config
 from topgrasp.geometry import hand_rotation, matrix_to_quaternion
-from topgrasp.simulate import GraspSimulator, perturbations, trial_poses
+from topgrasp.grasps import Grasp
+from topgrasp.simulate import GraspSimulator, Outcome, perturbations, trial_poses
 
 SIZE, DENSITY, FRICTION = 0.08, 300.0, 0.8
 URDF = """<?xml version="1.0"?>
@@ -68,7 +69,7 @@ def held_step_rate(sim: GraspSimulator, held: list, steps: int = 300) -> float:
     step, c = p.stepSimulation, sim.client
     elapsed = 0.0
     for pose in held:
-        assert sim.trial(*pose)[0] == "success"
+        assert sim.trial(*pose)[0] == Outcome.SUCCESS
         start = time.perf_counter()
         for _ in range(steps):
             step(physicsClientId=c)
@@ -107,10 +108,10 @@ def label_agreement(urdf, poses: list, results: list, config: dict, trials: int)
     careful = load_config({**config, "simulation": {**config["simulation"], **CAREFUL}})
     with GraspSimulator(urdf, careful) as sim:
         slow, elapsed = run_trials(sim, poses)
-    fast_success = np.array([r[0] == "success" for r in results]).reshape(-1, trials)
-    slow_success = np.array([r[0] == "success" for r in slow]).reshape(-1, trials)
+    fast_success = np.array([r[0] == Outcome.SUCCESS for r in results]).reshape(-1, trials)
+    slow_success = np.array([r[0] == Outcome.SUCCESS for r in slow]).reshape(-1, trials)
     # Collisions are decided before any physics step; the rest tests the dynamics.
-    stepped = np.array([r[0] != "collision" or q[0] != "collision"
+    stepped = np.array([r[0] != Outcome.COLLISION or q[0] != Outcome.COLLISION
                         for r, q in zip(results, slow, strict=True)]).reshape(-1, trials)
     threshold = config["labels"]["threshold"]
     return {"trials": np.mean(fast_success == slow_success),
@@ -135,17 +136,17 @@ def main() -> None:
         offsets, rotvecs, friction = perturbations(len(positions), config,
                                                    np.random.default_rng(args.seed))
         poses = [pose for g in range(len(positions)) for pose in trial_poses(
-            positions[g], quats[g], offsets[g], rotvecs[g], friction[g])]
+            Grasp(positions[g], quats[g]), offsets[g], rotvecs[g], friction[g])]
         with GraspSimulator(urdf, config) as sim:
             sim.trial(*poses[0])  # warm-up
             results, elapsed = run_trials(sim, poses)
             held = [poses[i] for i in range(0, len(poses), args.trials)
-                    if results[i][0] == "success"][:10]
+                    if results[i][0] == Outcome.SUCCESS][:10]
             if not held:
                 raise SystemExit("no unperturbed grasp succeeded: no held scene to time")
             steps_per_second = held_step_rate(sim, held)
             share = time_in_steps(sim, poses)
-            full_length = sim.close_steps + len(sim.lift_profile)
+            full_length = sim.settings.close_steps + len(sim.settings.lift_profile)
         agreement = label_agreement(urdf, poses, results, config, args.trials)
 
     outcomes = [r[0] for r in results]
@@ -166,11 +167,11 @@ def main() -> None:
     print(f"time in stepSimulation   {share:10.1%}   (second pass, timed steps)")
     print("outcome       trials   share   steps: mean   min   max")
     counts = collections.Counter(outcomes)
-    for outcome in ("collision", "no_contact", "slipped", "success", "invalid"):
+    for outcome in Outcome:
         n = counts.get(outcome, 0)
         s = steps[[o == outcome for o in outcomes]]
         spread = f"{s.mean():12.1f} {s.min():5d} {s.max():5d}" if n else ""
-        print(f"{outcome:12s} {n:7d} {n / len(results):7.1%} {spread}")
+        print(f"{outcome.value:12s} {n:7d} {n / len(results):7.1%} {spread}")
     print(f"careful setting ({CAREFUL}): {agreement['slowdown'] / elapsed:.1f}x the time, "
           f"{agreement['careful_steps']:.0f} steps per trial")
     print(f"  trial outcomes agree   {agreement['trials']:10.1%}   (success or not)")

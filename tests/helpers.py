@@ -11,6 +11,7 @@ import trimesh
 import yaml
 
 from topgrasp.geometry import hand_rotation, matrix_to_quaternion
+from topgrasp.grasps import pose_columns
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
@@ -93,9 +94,9 @@ def grasp_table(contacts, normals, rolls, standoffs) -> pd.DataFrame:
     quat = matrix_to_quaternion(hand_rotation(-normals, rolls))
     columns = {"grasp_id": np.arange(n), "point_id": np.arange(n), "roll_id": np.zeros(n, int),
                "standoff_id": (standoffs > 0).astype(int)}
-    for prefix, values, axes in [("contact", contacts, "xyz"), ("normal", normals, "xyz"),
-                                 ("pos", pos, "xyz"), ("quat", quat, "xyzw")]:
-        columns.update({f"{prefix}_{a}": values[:, i] for i, a in enumerate(axes)})
+    for prefix, values in [("contact", contacts), ("normal", normals)]:
+        columns.update({f"{prefix}_{a}": values[:, i] for i, a in enumerate("xyz")})
+    columns.update(pose_columns(pos, quat))
     return pd.DataFrame({**columns, "roll": rolls, "standoff": standoffs})
 
 

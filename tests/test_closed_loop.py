@@ -14,6 +14,7 @@ from helpers import ROOT
 from topgrasp.closed_loop import unseen_viewpoints, unseen_views
 from topgrasp.config import load_config_file
 from topgrasp.geometry import fibonacci_sphere
+from topgrasp.grasps import Grasp
 from topgrasp.sources import object_seed
 
 
@@ -58,7 +59,7 @@ def test_each_closed_loop_grasp_is_what_topgrasp_predict_returns(smoke_runs, tmp
             capture_output=True, text=True, check=True).stdout
         predicted = json.loads(out[out.index("{"):])
         np.testing.assert_allclose(predicted["grasp"]["position"],
-                                   [row.pos_x, row.pos_y, row.pos_z], atol=1e-9)
+                                   Grasp.from_row(row._asdict()).position, atol=1e-9)
         assert predicted["score"] == pytest.approx(row.score, rel=1e-6)
         checked += 1
     assert checked == 2

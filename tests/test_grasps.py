@@ -5,7 +5,14 @@ import trimesh
 
 from topgrasp import io
 from topgrasp.cli import main
-from topgrasp.grasps import face_areas_and_normals, farthest_points, sample_grasps, sample_surface
+from topgrasp.grasps import (
+    Grasp,
+    face_areas_and_normals,
+    farthest_points,
+    pose_arrays,
+    sample_grasps,
+    sample_surface,
+)
 
 
 def test_grasp_grid_counts_order_and_poses(config, rng):
@@ -21,11 +28,11 @@ def test_grasp_grid_counts_order_and_poses(config, rng):
     normal = grasps[["normal_x", "normal_y", "normal_z"]].to_numpy()
     # Outward normals on a sphere point away from its centre.
     assert (np.sum(normal * contact, axis=1) / np.linalg.norm(contact, axis=1) > 0.95).all()
-    position = grasps[["pos_x", "pos_y", "pos_z"]].to_numpy()
+    position, _ = pose_arrays(grasps)
     np.testing.assert_allclose(position, contact + grasps[["standoff"]].to_numpy() * normal)
     for row in grasps.sample(10, random_state=0).itertuples():
-        r = np.array(pybullet.getMatrixFromQuaternion(
-            [row.quat_x, row.quat_y, row.quat_z, row.quat_w])).reshape(3, 3)
+        quaternion = Grasp.from_row(row._asdict()).quaternion.tolist()
+        r = np.array(pybullet.getMatrixFromQuaternion(quaternion)).reshape(3, 3)
         np.testing.assert_allclose(r[:, 2], -np.array([row.normal_x, row.normal_y,
                                                        row.normal_z]), atol=1e-9)
     assert grasps["roll"].between(0, np.pi, inclusive="left").all()

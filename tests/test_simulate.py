@@ -13,9 +13,12 @@ from helpers import BOX, box_inertia, grasp_table, top_face_grasps, write_urdf
 from topgrasp import cli, io
 from topgrasp.config import load_config
 from topgrasp.geometry import fibonacci_sphere, hand_rotation, matrix_to_quaternion
+from topgrasp.grasps import Grasp
 from topgrasp.simulate import (
     LABEL_COLUMNS,
+    OUTCOMES,
     GraspSimulator,
+    Outcome,
     perturb_pose,
     perturbations,
     simulate_grasps,
@@ -55,10 +58,8 @@ def sphere_urdf(tmp_path_factory):
                       np.full(3, 0.4 * 0.3 * 0.05**2))
 
 
-def pose(grasps, row=0):
-    g = grasps.iloc[row]
-    return g[["pos_x", "pos_y", "pos_z"]].to_numpy(float), \
-        g[["quat_x", "quat_y", "quat_z", "quat_w"]].to_numpy(float)
+def pose(grasps, row=0) -> Grasp:
+    return Grasp.from_row(grasps.iloc[row])
 
 
 @pytest.mark.parametrize("urdf", ["box_urdf", "mesh_box_urdf"])
@@ -98,18 +99,18 @@ def test_pre_grasp_intersecting_the_object_is_a_collision(box_urdf):
     # pre-grasp pose, are still inside the box.
     quat = matrix_to_quaternion(hand_rotation(np.array([0.0, 0.0, 1.0]), np.pi / 2))[0]
     with GraspSimulator(box_urdf, CONFIG) as sim:
-        assert sim.trial([0.0, 0.0, 0.0], quat) == ("collision", 0)
+        assert sim.trial(Grasp([0.0, 0.0, 0.0], quat)) == (Outcome.COLLISION, 0)
         # Closing along x (4 cm) instead, the open fingers straddle the box there: the palm
         # rests on its face and the grasp holds.
-        assert sim.trial([0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])[0] == "success"
+        assert sim.trial(Grasp([0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]))[0] == Outcome.SUCCESS
 
 
 def test_closing_on_nothing_is_no_contact(box_urdf):
     # Stand-off longer than the fingers: they close in the air above the box.
     grasps = top_face_grasps(roll=np.pi / 2, standoffs=(0.07,))
     with GraspSimulator(box_urdf, CONFIG) as sim:
-        outcome, steps = sim.trial(*pose(grasps))
-    assert outcome == "no_contact" and steps > 0
+        outcome, steps = sim.trial(pose(grasps))
+    assert outcome == Outcome.NO_CONTACT and steps > 0
 
 
 def test_same_seed_gives_identical_labels_and_bytes(box_urdf, tmp_path):
@@ -139,11 +140,11 @@ def test_perturbations_follow_the_seed():
 
 def test_perturb_pose_turns_by_the_rotation_vector():
     quat = matrix_to_quaternion(hand_rotation(np.array([0.0, -1.0, 0.0]), 0.4))[0]
-    pos, same = perturb_pose([1.0, 2.0, 3.0], quat, np.zeros(3), np.zeros(3))
-    np.testing.assert_allclose(same, quat)
-    np.testing.assert_allclose(pos, [1.0, 2.0, 3.0])
+    same = perturb_pose(Grasp([1.0, 2.0, 3.0], quat), np.zeros(3), np.zeros(3))
+    np.testing.assert_allclose(same.quaternion, quat)
+    np.testing.assert_allclose(same.position, [1.0, 2.0, 3.0])
     rotvec = np.array([0.02, -0.05, 0.03])
-    _, turned = perturb_pose(pos, quat, np.zeros(3), rotvec)
+    turned = perturb_pose(same, np.zeros(3), rotvec).quaternion
     a = np.reshape(p.getMatrixFromQuaternion(quat), (3, 3))
     b = np.reshape(p.getMatrixFromQuaternion(turned.tolist()), (3, 3))
     angle = np.arccos((np.trace(b @ a.T) - 1) / 2)
@@ -162,7 +163,8 @@ def test_labels_follow_the_contract(box_urdf):
     assert labels["p"].dtype == np.float64
     assert labels["grasp_id"].tolist() == [7, 3, 5, 1]
     assert (labels["trials"] == 3).all()
-    outcomes = labels[["collision", "no_contact", "slipped", "success", "invalid"]]
+    assert OUTCOMES == tuple(outcome.value for outcome in Outcome)
+    outcomes = labels[list(OUTCOMES)]
     assert (outcomes.sum(axis=1) == labels["trials"]).all()
     assert (labels["valid"] == labels["trials"] - labels["invalid"]).all()
     assert labels["p"].between(0, 1).all()
@@ -185,9 +187,9 @@ def test_runaway_speed_is_invalid(box_urdf):
     grasps = top_face_grasps(0.0, standoffs=(0.0,))
     config = cfg(simulation={"max_speed": 0.001})
     with GraspSimulator(box_urdf, config) as sim:
-        outcome, steps = sim.trial(*pose(grasps))
-        assert outcome == "invalid" and steps > 0
-        assert sim.trial([np.nan, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]) == ("invalid", 0)
+        outcome, steps = sim.trial(pose(grasps))
+        assert outcome == Outcome.INVALID and steps > 0
+        assert sim.trial(Grasp([np.nan, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])) == (Outcome.INVALID, 0)
     labels = simulate_grasps(box_urdf, grasps, cfg(simulation={"max_speed": 0.001, "trials": 2}),
                              rng(), progress=False)
     assert labels[["invalid", "valid", "success"]].iloc[0].tolist() == [2, 0, 0]
@@ -196,21 +198,21 @@ def test_runaway_speed_is_invalid(box_urdf):
 
 def test_a_trial_does_not_depend_on_the_trials_before(box_urdf):
     grasps = top_face_grasps(0.0, standoffs=(0.0,))
-    pos, quat = perturb_pose(*pose(grasps), np.array([0.003, 0.002, 0.01]),
+    perturbed = perturb_pose(pose(grasps), np.array([0.003, 0.002, 0.01]),
                              np.array([0.05, 0.0, 0.03]))
 
     def final_state(sim):
-        return (p.getBasePositionAndOrientation(sim.object, physicsClientId=sim.client),
-                p.getJointStates(sim.hand, [0, 1], physicsClientId=sim.client))
+        return (p.getBasePositionAndOrientation(sim.object.body, physicsClientId=sim.client),
+                p.getJointStates(sim.hand.body, [0, 1], physicsClientId=sim.client))
 
     with GraspSimulator(box_urdf, CONFIG) as fresh:
-        alone = fresh.trial(pos, quat, 0.9), final_state(fresh)
+        alone = fresh.trial(perturbed, 0.9), final_state(fresh)
     with GraspSimulator(box_urdf, CONFIG) as used:
-        used.trial(*pose(grasps))
-        used.trial(*pose(top_face_grasps(np.pi / 2)), 1.2)
-        used.trial(pos, quat, 0.9)
-        after = used.trial(pos, quat, 0.9), final_state(used)
-    assert alone[0][0] == "success"
+        used.trial(pose(grasps))
+        used.trial(pose(top_face_grasps(np.pi / 2)), 1.2)
+        used.trial(perturbed, 0.9)
+        after = used.trial(perturbed, 0.9), final_state(used)
+    assert alone[0][0] == Outcome.SUCCESS
     assert alone == after
 
 
@@ -239,38 +241,3 @@ def test_cli_writes_the_robustness_file(box_urdf, tmp_path):
     expected = simulate_grasps(box_urdf, grasps, config, rng(1), progress=False)
     pd.testing.assert_frame_equal(pd.read_parquet(out), expected)
     assert pd.read_parquet(out)["success"].tolist() == [2, 2, 0, 0]
-
-
-def test_collision_pieces_merged_down_cover_the_shape(tmp_path):
-    # Twelve cubes of 1 cm in a row, 1 mm apart, as V-HACD pieces: bounded to 4, each of the 4
-    # is the hull of a run of neighbouring cubes, and together they cover every vertex.
-    from scipy.spatial import Delaunay
-
-    from topgrasp.simulate import bounded_collision, read_pieces, write_pieces
-
-    cube = trimesh.creation.box(extents=(0.01, 0.01, 0.01)).vertices
-    pieces = [cube + [0.011 * k, 0.0, 0.0] for k in range(12)]
-    write_pieces(tmp_path / "collision.obj", pieces)
-    urdf = write_urdf(tmp_path / "object.urdf", '<mesh filename="collision.obj"/>', 0.1,
-                      box_inertia(0.1, (0.13, 0.01, 0.01)))
-    assert bounded_collision(urdf, 0, tmp_path) == str(urdf)  # 0: no bound
-    assert bounded_collision(urdf, 12, tmp_path) == str(urdf)  # within the bound
-    folder = tmp_path / "bounded"
-    folder.mkdir()
-    bounded = bounded_collision(urdf, 4, folder)
-    merged = read_pieces(folder / "collision_4.obj")
-    assert len(merged) == 4
-    # Runs of neighbours: the 4 spans cover the row (13.1 cm) less the 3 gaps between runs.
-    spans = [piece[:, 0].max() - piece[:, 0].min() for piece in merged]
-    assert sum(spans) == pytest.approx(0.131 - 0.003)
-    inside = np.zeros(12 * 8, bool)
-    for piece in merged:
-        inside |= Delaunay(piece).find_simplex(np.concatenate(pieces), tol=1e-9) >= 0
-    assert inside.all()
-    client = p.connect(p.DIRECT)
-    try:
-        low, high = p.getAABB(p.loadURDF(bounded, physicsClientId=client), -1,
-                              physicsClientId=client)
-        assert high[0] - low[0] == pytest.approx(0.131, abs=0.01)  # with bullet's margin
-    finally:
-        p.disconnect(client)

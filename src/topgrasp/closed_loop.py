@@ -20,15 +20,15 @@ import pandas as pd
 
 from topgrasp import io, model_file
 from topgrasp.execute import perturbed_trials, success_metrics
+from topgrasp.grasps import POSE_COLUMNS, Grasp
 from topgrasp.predict import candidates, choose
 from topgrasp.render import load_mesh, make_scene, mesh_normals, render_views
-from topgrasp.simulate import OUTCOMES, GraspSimulator
+from topgrasp.simulate import OUTCOMES, GraspSimulator, Outcome
 from topgrasp.tracking import Logged
 
 VIEWPOINT_STREAM, TRIAL_STREAM, RANDOM_STREAM = 3, 4, 5
 COLUMNS = ["method", "group", "standoff", "seed", "set", "object", "view", "hypotheses",
-           "score", "tau", "predicted", "pos_x", "pos_y", "pos_z", "quat_x", "quat_y",
-           "quat_z", "quat_w", "trials", *OUTCOMES, "success_rate"]
+           "score", "tau", "predicted", *POSE_COLUMNS, "trials", *OUTCOMES, "success_rate"]
 
 
 def add_arguments(parser) -> None:
@@ -76,10 +76,9 @@ def summary(result: dict) -> dict:
             **pose_columns(result["grasp"])}
 
 
-def pose_columns(grasp: dict) -> dict:
-    return {**dict(zip(("pos_x", "pos_y", "pos_z"), grasp["position"], strict=True)),
-            **dict(zip(("quat_x", "quat_y", "quat_z", "quat_w"), grasp["quaternion_xyzw"],
-                       strict=True))}
+def pose_columns(printed: dict) -> dict:
+    """The POSE_COLUMNS of a grasp as predict prints it."""
+    return Grasp(printed["position"], printed["quaternion_xyzw"]).columns()
 
 
 def no_candidate(models: list) -> list[dict]:
@@ -112,15 +111,14 @@ def object_loop(name: str, mesh, seed: int, models: list, config: dict,
             for pick in picks:
                 counts = dict.fromkeys(OUTCOMES, 0)
                 if pick["hypotheses"]:
-                    position = [pick[k] for k in ("pos_x", "pos_y", "pos_z")]
-                    quat = [pick[k] for k in ("quat_x", "quat_y", "quat_z", "quat_w")]
                     rng = np.random.default_rng([seed, TRIAL_STREAM, v])
-                    for outcome in perturbed_trials(sim, position, quat, rng, trials, config):
+                    for outcome in perturbed_trials(sim, Grasp.from_row(pick), rng, trials,
+                                                    config):
                         counts[outcome] += 1
                 done = sum(counts.values())
                 rows.append({**pick, "set": f"{name}/{v}", "object": name, "view": v,
                              "trials": done, **counts,
-                             "success_rate": counts["success"] / done if done else 0.0})
+                             "success_rate": counts[Outcome.SUCCESS] / done if done else 0.0})
     return rows
 
 

@@ -20,7 +20,8 @@ import pandas as pd
 
 from topgrasp import io
 from topgrasp.evaluate import score_file_sets
-from topgrasp.simulate import OUTCOMES, GraspSimulator, perturb_pose, perturbations
+from topgrasp.grasps import Grasp
+from topgrasp.simulate import OUTCOMES, GraspSimulator, Outcome, perturb_pose, perturbations
 from topgrasp.tracking import Logged
 
 EXECUTION_STREAM = 1  # the trials' draws: SeedSequence([object seed, 1, grasp id])
@@ -93,21 +94,20 @@ def execute_picks(picks: pd.DataFrame, objects: dict, config: dict) -> pd.DataFr
             for row, grasp_id in zip(mine.index, mine["grasp_id"], strict=True):
                 grasp = by_id.loc[int(grasp_id)]
                 rng = np.random.default_rng([int(seed), EXECUTION_STREAM, int(grasp_id)])
-                pos = grasp[["pos_x", "pos_y", "pos_z"]].to_numpy(float)
-                quat = grasp[["quat_x", "quat_y", "quat_z", "quat_w"]].to_numpy(float)
-                for outcome in perturbed_trials(sim, pos, quat, rng, trials, config):
+                for outcome in perturbed_trials(sim, Grasp.from_row(grasp), rng, trials,
+                                                config):
                     counts[outcome][row] += 1
     out = picks[PICK_COLUMNS].assign(trials=trials, **counts)
     out["success_rate"] = out["success"] / trials
     return out
 
 
-def perturbed_trials(sim: GraspSimulator, pos, quat, rng: np.random.Generator, trials: int,
-                     config: dict) -> list[str]:
-    """The outcomes of `trials` attempts at the hand pose (pos, quat), each perturbed by
+def perturbed_trials(sim: GraspSimulator, grasp: Grasp, rng: np.random.Generator, trials: int,
+                     config: dict) -> list[Outcome]:
+    """The outcomes of `trials` attempts at the hand pose `grasp`, each perturbed by
     simulate's noise drawn from `rng`."""
     offsets, rotvecs, friction = (d[0] for d in perturbations(1, config, rng, per_grasp=trials))
-    return [sim.trial(*perturb_pose(pos, quat, offset, rotvec), float(scale))[0]
+    return [sim.trial(perturb_pose(grasp, offset, rotvec), float(scale))[0]
             for offset, rotvec, scale in zip(offsets, rotvecs, friction, strict=True)]
 
 

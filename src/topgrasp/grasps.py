@@ -6,12 +6,50 @@ count. At each point the approach is the inward surface normal; R wrist rolls co
 (a parallel jaw is symmetric under a half turn); each (point, roll) gets exactly two grasps,
 stand-off 0 and the configured stand-off, as in the paper's dataset."""
 
+from typing import NamedTuple
+
 import numpy as np
 import pandas as pd
 
 from topgrasp import io
 from topgrasp.geometry import hand_rotation, matrix_to_quaternion
 from topgrasp.tracking import Logged
+
+# The hand pose of a grasp as the grasps file (docs/data.md) and the tables after it spell it:
+# the palm origin and the orientation quaternion in pybullet's (x, y, z, w) order.
+POSITION_COLUMNS = ("pos_x", "pos_y", "pos_z")
+QUATERNION_COLUMNS = ("quat_x", "quat_y", "quat_z", "quat_w")
+POSE_COLUMNS = (*POSITION_COLUMNS, *QUATERNION_COLUMNS)
+
+
+class Grasp(NamedTuple):
+    """A hand pose in the object frame: palm origin (3,) and quaternion (4,), x, y, z, w."""
+
+    position: np.ndarray
+    quaternion: np.ndarray
+
+    @classmethod
+    def from_row(cls, row) -> "Grasp":
+        """The pose of one row (a Series or a dict with the POSE_COLUMNS keys)."""
+        return cls(np.array([row[key] for key in POSITION_COLUMNS], dtype=float),
+                   np.array([row[key] for key in QUATERNION_COLUMNS], dtype=float))
+
+    def columns(self) -> dict:
+        """{column: float} of POSE_COLUMNS."""
+        values = [*self.position, *self.quaternion]
+        return {key: float(value) for key, value in zip(POSE_COLUMNS, values, strict=True)}
+
+
+def pose_arrays(table: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """The positions (N,3) and quaternions (N,4) of a table's grasps."""
+    return (table[list(POSITION_COLUMNS)].to_numpy(dtype=float),
+            table[list(QUATERNION_COLUMNS)].to_numpy(dtype=float))
+
+
+def pose_columns(positions: np.ndarray, quaternions: np.ndarray) -> dict:
+    """{column: values (N,)} of POSE_COLUMNS for positions (N,3) and quaternions (N,4)."""
+    return {**dict(zip(POSITION_COLUMNS, positions.T, strict=True)),
+            **dict(zip(QUATERNION_COLUMNS, quaternions.T, strict=True))}
 
 
 def add_arguments(parser) -> None:
@@ -86,8 +124,8 @@ def contact_points(triangles: np.ndarray, count: int, oversample: int, rng) -> t
     return dense[keep], normals[faces[keep]]
 
 
-def _xyz(prefix: str, array: np.ndarray, axes: str = "xyz") -> dict:
-    return {f"{prefix}_{axis}": array[:, i] for i, axis in enumerate(axes)}
+def _xyz(prefix: str, array: np.ndarray) -> dict:
+    return {f"{prefix}_{axis}": array[:, i] for i, axis in enumerate("xyz")}
 
 
 def sample_grasps(triangles: np.ndarray, settings: dict, rng) -> pd.DataFrame:
@@ -112,5 +150,5 @@ def grasp_table(points: np.ndarray, normals: np.ndarray, settings: dict) -> pd.D
                "standoff_id": standoff_id,
                **_xyz("contact", contact), **_xyz("normal", normal),
                "roll": rolls[roll_id], "standoff": standoff,
-               **_xyz("pos", position), **_xyz("quat", quaternion, "xyzw")}
+               **pose_columns(position, quaternion)}
     return pd.DataFrame(columns)

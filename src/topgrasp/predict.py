@@ -19,7 +19,7 @@ import pandas as pd
 
 from topgrasp import methods, model_file
 from topgrasp.geometry import look_at
-from topgrasp.grasps import farthest_points, grasp_table
+from topgrasp.grasps import Grasp, farthest_points, grasp_table
 from topgrasp.templates import object_templates, project
 
 CLOUD_SUFFIXES = (".ply", ".pcd")
@@ -95,10 +95,12 @@ class Candidates(NamedTuple):
         grasp_id = int(self.index.loc[row, f"grasp_id_{standoff}"])
         grasp = self.grasps.set_index("grasp_id").loc[grasp_id]
 
-        def xyz(prefix, axes="xyz"):
-            return [float(grasp[f"{prefix}_{axis}"]) for axis in axes]
+        def xyz(prefix):
+            return [float(grasp[f"{prefix}_{axis}"]) for axis in "xyz"]
 
-        return {"position": xyz("pos"), "quaternion_xyzw": xyz("quat", "xyzw"),
+        pose = Grasp.from_row(grasp)
+        return {"position": pose.position.tolist(),
+                "quaternion_xyzw": pose.quaternion.tolist(),
                 "contact": xyz("contact"), "normal": xyz("normal"),
                 "approach": [-v for v in xyz("normal")], "roll": float(grasp["roll"]),
                 "standoff": float(grasp["standoff"])}

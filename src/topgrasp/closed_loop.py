@@ -66,19 +66,19 @@ def picks_of_view(models: list, found, seed: int, view: int) -> list[dict]:
     standoff = models[0][1]["standoff"]
     grasp = found.pose(int(rng.integers(len(found.index))), standoff)
     rows.append({"method": "random", "hypotheses": len(found.index), "score": np.nan,
-                 "tau": np.nan, "predicted": np.nan, **pose_columns(grasp)})
+                 "tau": np.nan, "predicted": np.nan, **printed_pose_columns(grasp)})
     return rows
 
 
 def summary(result: dict) -> dict:
     return {"hypotheses": result["hypotheses"], "score": result["score"],
             "tau": result["tau"], "predicted": float(result["predicted_success"]),
-            **pose_columns(result["grasp"])}
+            **printed_pose_columns(result["grasp"])}
 
 
-def pose_columns(printed: dict) -> dict:
+def printed_pose_columns(printed: dict) -> dict:
     """The POSE_COLUMNS of a grasp as predict prints it."""
-    return Grasp(printed["position"], printed["quaternion_xyzw"]).columns()
+    return Grasp(printed["position"], printed["quaternion_xyzw"]).to_columns()
 
 
 def no_candidate(models: list) -> list[dict]:

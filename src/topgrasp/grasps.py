@@ -23,7 +23,8 @@ POSE_COLUMNS = (*POSITION_COLUMNS, *QUATERNION_COLUMNS)
 
 
 class Grasp(NamedTuple):
-    """A hand pose in the object frame: palm origin (3,) and quaternion (4,), x, y, z, w."""
+    """A hand pose in the object frame: palm origin (3,) and quaternion (4,) in pybullet's
+    (x, y, z, w) order, arrays or sequences of floats."""
 
     position: np.ndarray
     quaternion: np.ndarray
@@ -34,7 +35,7 @@ class Grasp(NamedTuple):
         return cls(np.array([row[key] for key in POSITION_COLUMNS], dtype=float),
                    np.array([row[key] for key in QUATERNION_COLUMNS], dtype=float))
 
-    def columns(self) -> dict:
+    def to_columns(self) -> dict:
         """{column: float} of POSE_COLUMNS."""
         values = [*self.position, *self.quaternion]
         return {key: float(value) for key, value in zip(POSE_COLUMNS, values, strict=True)}

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from topgrasp import model_file
+from topgrasp import model_archive
 from topgrasp.closed_loop import object_loop, unseen_views
 from topgrasp.config import load_config_file
 from topgrasp.evaluate import summarize_metrics
@@ -40,7 +40,7 @@ MODES = ("cloud", "mesh")
 def one_object(task):
     """Closed-loop rows of one test object, with one kind of normals."""
     results, config, group, name, seed, methods, train_seed, mode = task
-    models = [model_file.load(f"{results}/models/{m}/{group}_standoff0_seed{train_seed}.model")
+    models = [model_archive.load(f"{results}/models/{m}/{group}_standoff0_seed{train_seed}.model")
               for m in methods]
     rows = object_loop(name, f"{results}/meshes/{name}", seed, models, config,
                        mesh_frames=mode == "mesh")

@@ -4,7 +4,7 @@ Measured in one process, one thread, on the machine it runs on, with study-shape
 sets (`synthetic.study_like_sets`, 3×32×32 templates in float16 as the dataset stage writes
 them) and the paper's CNN at its default sizes:
 
-- each CNN-type method's training step (ms): the real loop (`topgrasp.training`) run for
+- each CNN-type method's training step (ms): the real loop (`topgrasp.optimization`) run for
   `--steps` steps, after an untimed warm-up;
 - its FLOPs from the layer sizes (`step_flops`): forward, the weight gradients, and the input
   gradients of every layer but the first (the templates need none);
@@ -36,8 +36,8 @@ import pandas as pd  # noqa: E402
 import torch  # noqa: E402
 import torch.nn.functional as nnf  # noqa: E402
 
-from topgrasp import ranking, synthetic, training  # noqa: E402
-from topgrasp.models import GraspCNN, batch  # noqa: E402
+from topgrasp import optimization, synthetic, top1  # noqa: E402
+from topgrasp.networks import GraspCNN, batch  # noqa: E402
 
 BOUND_TARGET, OVERHEAD_TARGET = 0.6, 0.25
 
@@ -100,13 +100,13 @@ def step_seconds(method: str, x, set_id, y, steps: int, batch_size: int) -> floa
     def run(n):
         model = GraspCNN(size=x.shape[-1])
         if method == "cnn":
-            training.train_classifier(model, x, y, n, batch_size)
+            optimization.train_classifier(model, x, y, n, batch_size)
         elif method == "ranking":
-            training.train_eq7(model, x, set_id, y, n, batch_size)
+            optimization.train_eq7(model, x, set_id, y, n, batch_size)
         elif method == "topn":
-            training.train_eq7(model, x, set_id, y, n, batch_size, top_n=3)
+            optimization.train_eq7(model, x, set_id, y, n, batch_size, top_n=3)
         else:
-            training.train_listnet(model, x, set_id, y, n, batch_size)
+            optimization.train_listnet(model, x, set_id, y, n, batch_size)
 
     run(20)
     start = time.perf_counter()
@@ -119,8 +119,8 @@ def overheads(x, set_id, y, steps: int, batch_size: int) -> dict:
     and of the network's forward + backward on one mini-batch (median over `steps`)."""
     torch.manual_seed(0)
     model = GraspCNN(size=x.shape[-1])
-    sampler = ranking.TopRankSampler(set_id, y, batch_size=batch_size, seed=0)
-    batches = ranking.whole_set_batches(set_id, batch_size, np.random.default_rng(0))
+    sampler = top1.TopRankSampler(set_id, y, batch_size=batch_size, seed=0)
+    batches = top1.whole_set_batches(set_id, batch_size, np.random.default_rng(0))
     times = {"sampler": [], "listnet": [], "network": []}
     for k in range(1, steps + 1):
         start = time.perf_counter()
@@ -132,14 +132,14 @@ def overheads(x, set_id, y, steps: int, batch_size: int) -> dict:
         scores.sum().backward()
         times["network"].append(time.perf_counter() - start)
         start = time.perf_counter()
-        loss = ranking.eq7_loss(scores.detach().requires_grad_(True), idx, sampler)
+        loss = top1.eq7_loss(scores.detach().requires_grad_(True), idx, sampler)
         loss.backward()
         sampler.update(idx, scores.detach(), k)
         times["sampler"][-1] += time.perf_counter() - start
         whole = next(batches)
         fake = torch.randn(len(whole), requires_grad=True)
         start = time.perf_counter()
-        ranking.listnet_loss(fake, set_id[whole], y[whole]).backward()
+        top1.listnet_loss(fake, set_id[whole], y[whole]).backward()
         times["listnet"].append(time.perf_counter() - start)
     return {name: float(np.median(t)) for name, t in times.items()}
 

@@ -81,21 +81,21 @@ def job(argv: list, out: Path, configfile: str) -> None:
     start = time.process_time()
     import torch
 
-    from topgrasp import cli, evaluate, model_file, models, ranking, tracking, train, training
+    from topgrasp import cli, evaluate, model_archive, networks, optimization, top1, tracking, train
     from topgrasp.config import load_config_file
 
     imports = time.process_time() - start
     timers = Timers()
     for owner, name, label in [
         (train.Split, "__init__", "data"), (train.Split, "subset", "data"),
-        (training, "batch", "data"),
-        (models.GraspCNN, "forward", "forward"), (torch.Tensor, "backward", "backward"),
+        (optimization, "batch", "data"),
+        (networks.GraspCNN, "forward", "forward"), (torch.Tensor, "backward", "backward"),
         (torch.optim.Adam, "step", "optimizer"),
-        (ranking.TopRankSampler, "sample", "sampler"),
-        (ranking.TopRankSampler, "update", "sampler"), (training, "eq7_loss", "sampler"),
-        (models, "predict", "scoring"), (train, "choose_threshold", "scoring"),
+        (top1.TopRankSampler, "sample", "sampler"),
+        (top1.TopRankSampler, "update", "sampler"), (optimization, "eq7_loss", "sampler"),
+        (networks, "predict", "scoring"), (train, "choose_threshold", "scoring"),
         (train, "top1_accuracy", "scoring"), (evaluate, "object_folds", "scoring"),
-        (model_file, "save", "model file"),
+        (model_archive, "save", "model file"),
         (tracking, "log_model", "MLflow"), (tracking.JobRun, "metrics", "MLflow"),
         (tracking.JobRun, "params", "MLflow"), (tracking.JobRun, "artifact", "MLflow"),
     ]:

@@ -28,16 +28,16 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from torch import nn  # noqa: E402
 
-from topgrasp import models, ranking, synthetic, training  # noqa: E402
+from topgrasp import networks, optimization, synthetic, top1  # noqa: E402
 from topgrasp.evaluate import top1_accuracy  # noqa: E402
-from topgrasp.models import GraspCNN, pick_device  # noqa: E402
+from topgrasp.networks import GraspCNN, pick_device  # noqa: E402
 
 
 def bookkeeping(x, set_id, y, device, batch_size, steps):
     """Median seconds per step of sampler bookkeeping and of forward + backward."""
     torch.manual_seed(0)
     model = GraspCNN(size=x.shape[-1]).to(device)
-    sampler = ranking.TopRankSampler(set_id, y, batch_size=batch_size, seed=0)
+    sampler = top1.TopRankSampler(set_id, y, batch_size=batch_size, seed=0)
     book, net = [], []
     for step in range(1, steps + 1):
         start = time.perf_counter()
@@ -45,7 +45,7 @@ def bookkeeping(x, set_id, y, device, batch_size, steps):
         after_sample = time.perf_counter()
         batch = torch.from_numpy(x[idx].astype(np.float32)).to(device)
         scores = model(batch)
-        ranking.eq7_loss(scores, idx, sampler).backward()
+        top1.eq7_loss(scores, idx, sampler).backward()
         if device.type == "cuda":
             torch.cuda.synchronize()
         after_net = time.perf_counter()
@@ -72,14 +72,14 @@ def timed_training(method, x, set_id, y, device, steps, every, args):
         paused[0] += time.perf_counter() - now
 
     start = time.perf_counter()
-    training.train_ranking(model, x, set_id, y, steps, batch_size=args.batch_size, lr=args.lr,
+    optimization.train_ranking(model, x, set_id, y, steps, batch_size=args.batch_size, lr=args.lr,
                           weight_decay=args.weight_decay, offset=args.offset, rate=args.rate,
                           seed=args.seed, device=device, sampler=method, log=log,
                           log_every=every)
     curve = []
     for seconds, state in snapshots:
         model.load_state_dict(state)
-        scores = models.predict(model, x, device)
+        scores = networks.predict(model, x, device)
         curve.append((seconds, top1_accuracy(scores, set_id, y, threshold=0.0)))
     return curve
 

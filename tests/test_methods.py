@@ -9,8 +9,10 @@ import torch
 from topgrasp import methods
 from topgrasp.evaluate import top1_accuracy
 from topgrasp.methods.lambdarank import ranker_input
-from topgrasp.models import GraspCNN, predict
-from topgrasp.ranking import (
+from topgrasp.networks import GraspCNN, predict
+from topgrasp.optimization import train_classifier, train_eq7, train_listnet
+from topgrasp.synthetic import synthetic_sets
+from topgrasp.top1 import (
     TopRankSampler,
     eq7_loss,
     listnet_loss,
@@ -18,8 +20,6 @@ from topgrasp.ranking import (
     segment_nth,
     whole_set_batches,
 )
-from topgrasp.synthetic import synthetic_sets
-from topgrasp.training import train_classifier, train_eq7, train_listnet
 
 torch.set_num_threads(1)
 

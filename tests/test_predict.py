@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 import torch
 
-from topgrasp import model_file
+from topgrasp import model_archive
 from topgrasp.geometry import look_at
 from topgrasp.predict import depth_image, hypotheses, read_cloud, top_grasp
 
@@ -68,7 +68,7 @@ def test_the_cloud_projects_back_onto_the_depth_image_it_came_from(scene, config
 @pytest.mark.slow
 @pytest.mark.parametrize("method", ["ranking", "cnn", "forest"])
 def test_each_model_picks_one_of_the_clouds_hypotheses(scene, method):
-    model, info = model_file.load(scene["results"] / MODEL.format(method=method,
+    model, info = model_archive.load(scene["results"] / MODEL.format(method=method,
                                                                   group=scene["group"]))
     assert info["method"] == method and info["standoff"] == 0
     points = read_cloud(scene["cloud"])
@@ -94,22 +94,22 @@ def test_cli_prints_the_top_grasp_and_draws_it(scene, tmp_path):
     assert out.returncode == 0, out.stderr
     result = json.loads(out.stdout)
     np.testing.assert_allclose(look_at(eye, np.zeros(3))[0], scene["pose"], atol=1e-12)
-    model_, info = model_file.load(model)
+    model_, info = model_archive.load(model)
     expected = top_grasp(model_, info, read_cloud(scene["cloud"]), scene["pose"])
     assert result == expected
     assert image.stat().st_size > 10_000
 
 
 def test_cnn_model_file_round_trips_with_the_same_bytes(tmp_path):
-    from topgrasp.models import GraspCNN
+    from topgrasp.networks import GraspCNN
 
     torch.manual_seed(0)
     net = GraspCNN()
     info = {"method": "cnn", "template_shape": [32, 32], "settings": {"cnn": {}}, "tau": 0.5}
-    model_file.save(net, tmp_path / "a.model", info)
-    model_file.save(net, tmp_path / "b.model", info)  # another (temporary) file name
+    model_archive.save(net, tmp_path / "a.model", info)
+    model_archive.save(net, tmp_path / "b.model", info)  # another (temporary) file name
     assert (tmp_path / "a.model").read_bytes() == (tmp_path / "b.model").read_bytes()
-    loaded, loaded_info = model_file.load(tmp_path / "b.model")
+    loaded, loaded_info = model_archive.load(tmp_path / "b.model")
     assert loaded_info == info
     for key, value in net.state_dict().items():
         assert torch.equal(loaded.state_dict()[key], value), key
@@ -131,18 +131,18 @@ def test_a_pickle_posing_as_a_model_is_refused_without_running(tmp_path, monkeyp
     bare.write_bytes(pickled.getvalue())
     wrapped = tmp_path / "wrapped.model"  # a model file whose CNN payload is a pickle
     with zipfile.ZipFile(wrapped, "w") as archive:
-        archive.writestr(model_file.HEADER, json.dumps({
-            "format": model_file.FORMAT, "kind": "cnn",
+        archive.writestr(model_archive.HEADER, json.dumps({
+            "format": model_archive.FORMAT, "kind": "cnn",
             "info": {"method": "cnn", "template_shape": [32, 32], "settings": {"cnn": {}}}}))
-        archive.writestr(model_file.PAYLOAD, pickled.getvalue())
+        archive.writestr(model_archive.PAYLOAD, pickled.getvalue())
     for bad in (bare, wrapped):
-        with pytest.raises(model_file.ModelFileError, match="not a topgrasp model file"):
-            model_file.load(bad)
+        with pytest.raises(model_archive.ModelFileError, match="not a topgrasp model file"):
+            model_archive.load(bad)
     assert not (tmp_path / "PWNED").exists()
     empty = tmp_path / "empty.model"
     empty.write_bytes(b"")
-    with pytest.raises(model_file.ModelFileError, match="no training data"):
-        model_file.load(empty)
+    with pytest.raises(model_archive.ModelFileError, match="no training data"):
+        model_archive.load(empty)
 
 
 def test_bad_clouds_are_named(tmp_path):

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from topgrasp import io, model_file
+from topgrasp import io, model_archive
 from topgrasp.execute import perturbed_trials, success_metrics
 from topgrasp.predict import candidates, choose
 from topgrasp.render import load_mesh, make_scene, mesh_normals, render_views
@@ -130,8 +130,8 @@ def run(args) -> Logged:
     models = []
     for path in args.models:
         try:
-            models.append(model_file.load(path))
-        except model_file.ModelFileError as error:  # e.g. a group without training data
+            models.append(model_archive.load(path))
+        except model_archive.ModelFileError as error:  # e.g. a group without training data
             print(f"skipped: {error}")
     rows = []
     if models:

@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
-from topgrasp import methods, model_file
+from topgrasp import methods, model_archive
 from topgrasp.geometry import look_at
 from topgrasp.grasps import farthest_points, grasp_table
 from topgrasp.templates import object_templates, project
@@ -172,7 +172,7 @@ def draw(path, points: np.ndarray, result: dict, eye) -> None:
 
 def run(args) -> None:
     try:
-        model, info = model_file.load(args.model)
+        model, info = model_archive.load(args.model)
         points = read_cloud(args.cloud)
         target = points.mean(axis=0) if args.target is None else np.array(args.target)
         pose = look_at(np.array(args.viewpoint), target)[0]

@@ -15,7 +15,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from topgrasp import io, methods, model_file, tracking, tuning
+from topgrasp import io, methods, model_archive, tracking, tuning
 from topgrasp.evaluate import choose_threshold, object_folds, top1_accuracy
 
 
@@ -141,7 +141,7 @@ DATA_SETTINGS = ("camera", "views", "grasps", "templates", "sets")
 
 
 def model_info(result: dict, config: dict, training: dict, method) -> dict:
-    """What a model file says about its model (topgrasp.model_file): the job, τ, and the
+    """What a model file says about its model (topgrasp.model_archive): the job, τ, and the
     settings of its data and of its method (`training`: as trained, tuned or not)."""
     keys = ("method", "group", "standoff", "seed", "tau", "template_shape")
     return {**{key: result[key] for key in keys},
@@ -161,7 +161,7 @@ def run(args) -> tracking.Logged:
     model, history, tried = result.pop("model"), result.pop("history"), result.pop("candidates")
     chosen = result.pop("training")  # the configured settings, or the tuned ones
     io.write_parquet(args.scores, result.pop("scores"))
-    model_file.save(model, args.model, model_info(result, args.config, chosen, method))
+    model_archive.save(model, args.model, model_info(result, args.config, chosen, method))
     io.write_npz(args.history, **{k: np.asarray(v) for k, v in history.items()})
     io.write_json(args.metrics, result)
     print(json.dumps(result, indent=2))

@@ -1,5 +1,5 @@
-"""`cnn`: the paper's CNN baseline (topgrasp.models.GraspCNN) trained for classification with
-binary cross-entropy on uniform mini-batches (topgrasp.training.train_classifier).
+"""`cnn`: the paper's CNN baseline (topgrasp.networks.GraspCNN) trained for classification with
+binary cross-entropy on uniform mini-batches (topgrasp.optimization.train_classifier).
 
 Its ModelKind, shared by every method that trains a GraspCNN: the model file's payload is
 torch.save of the state dict, read back with torch.load(weights_only=True), tensors only, so
@@ -15,7 +15,7 @@ def new_network(data, training: dict, seed: int):
     """A freshly initialised GraspCNN for `data`'s templates; the seed fixes its weights."""
     import torch
 
-    from topgrasp.models import GraspCNN
+    from topgrasp.networks import GraspCNN
 
     torch.set_num_threads(training["threads"])  # the job's share of the machine
     torch.manual_seed(seed)
@@ -34,7 +34,7 @@ def steps(settings: dict, hypotheses: int, per_step: int | None = None) -> int:
 
 
 def fit(data, training: dict, seed: int, device, log=None):
-    from topgrasp.training import train_classifier
+    from topgrasp.optimization import train_classifier
 
     net, settings = new_network(data, training, seed), training["classifier"]
     history = train_classifier(
@@ -58,7 +58,7 @@ def save(model) -> bytes:
 def load(payload: bytes, info: dict):
     import torch
 
-    from topgrasp.models import GraspCNN
+    from topgrasp.networks import GraspCNN
 
     state = torch.load(BytesIO(payload), map_location="cpu", weights_only=True)
     net = GraspCNN(size=info["template_shape"][-1], **info["settings"]["cnn"])
@@ -67,7 +67,7 @@ def load(payload: bytes, info: dict):
 
 
 def score(model, x, device):
-    from topgrasp.models import predict
+    from topgrasp.networks import predict
 
     return predict(model, x, device)
 

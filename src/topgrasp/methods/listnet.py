@@ -1,5 +1,5 @@
 """`listnet`: the paper's CNN trained listwise, with ListNet's top-1 cross-entropy over each
-set and Eq. 6's calibration terms, on mini-batches of whole sets (topgrasp.ranking,
+set and Eq. 6's calibration terms, on mini-batches of whole sets (topgrasp.top1,
 `listnet_loss`): the most direct modern top-1 surrogate, beside the paper's Eq. 7."""
 
 from topgrasp.methods import Method
@@ -7,7 +7,7 @@ from topgrasp.methods.cnn import KIND, new_network, steps
 
 
 def fit(data, training: dict, seed: int, device, log=None):
-    from topgrasp.training import train_listnet
+    from topgrasp.optimization import train_listnet
 
     net, settings = new_network(data, training, seed), training["listnet"]
     history = train_listnet(

@@ -1,5 +1,5 @@
 """`ranking` (OURS in Table 5): the paper's CNN trained with the top-1 ranking loss, Eq. 7, on
-mini-batches drawn by the sampler of Sec. V-B (topgrasp.ranking, topgrasp.training); the
+mini-batches drawn by the sampler of Sec. V-B (topgrasp.top1, topgrasp.optimization); the
 config's `ranking.sampler` can swap in the paper's comparisons (dense Eq. 6, naive sets)."""
 
 from topgrasp.methods import Method
@@ -20,7 +20,7 @@ def budget(settings: dict, hypotheses: int) -> dict:
 
 
 def fit(data, training: dict, seed: int, device, log=None):
-    from topgrasp.training import train_ranking
+    from topgrasp.optimization import train_ranking
 
     net, settings = new_network(data, training, seed), training["ranking"]
     history = train_ranking(net, data.x, data.set_id, data.y, sampler=settings["sampler"],

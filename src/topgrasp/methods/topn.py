@@ -9,7 +9,7 @@ from topgrasp.methods.ranking import budget
 
 
 def fit(data, training: dict, seed: int, device, log=None):
-    from topgrasp.training import train_eq7
+    from topgrasp.optimization import train_eq7
 
     net = new_network(data, training, seed)
     history = train_eq7(net, data.x, data.set_id, data.y, top_n=training["topn"]["n"],

@@ -3,10 +3,10 @@ import pytest
 import torch
 
 from topgrasp.evaluate import top1_accuracy
-from topgrasp.models import GraspCNN, predict
-from topgrasp.ranking import TopRankSampler, eq6_dense_loss, eq7_loss, naive_set_batches
+from topgrasp.networks import GraspCNN, predict
+from topgrasp.optimization import train_classifier, train_ranking
 from topgrasp.synthetic import synthetic_sets
-from topgrasp.training import train_classifier, train_ranking
+from topgrasp.top1 import TopRankSampler, eq6_dense_loss, eq7_loss, naive_set_batches
 
 torch.set_num_threads(1)
 

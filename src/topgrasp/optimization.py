@@ -2,7 +2,7 @@
 `steps` optimizer steps, each step's loss and gradient computed by the objective.
 
 - `train_classifier`: the CNN baseline, binary cross-entropy on uniform mini-batches;
-- `train_eq7`: the ranking CNN, Eq. 7 on mini-batches drawn by `ranking.TopRankSampler`;
+- `train_eq7`: the ranking CNN, Eq. 7 on mini-batches drawn by `top1.TopRankSampler`;
 - `train_eq6_dense`, `train_eq6_naive`: the paper's comparisons (Sec. V), Eq. 6 on every
   hypothesis or on naive set batches; `train_ranking` picks one of the three by sampler name;
 - `train_listnet`: ListNet's listwise top-1 cross-entropy on batches of whole sets.
@@ -20,8 +20,8 @@ import torch
 import torch.nn.functional as nnf
 from tqdm import tqdm
 
-from topgrasp.models import EVAL_CHUNK, batch, pick_device
-from topgrasp.ranking import (
+from topgrasp.networks import EVAL_CHUNK, batch, pick_device
+from topgrasp.top1 import (
     TopRankSampler,
     eq6_dense_loss,
     eq7_loss,
@@ -37,7 +37,7 @@ def _setup(model: torch.nn.Module, seed: int, device) -> torch.device:
     """Seed torch, prefer deterministic kernels, move the model; returns the device."""
     device = pick_device(device) if isinstance(device, str) else device
     torch.manual_seed(seed)
-    if device.type == "cuda":  # CPU kernels are deterministic already; asking costs 1.5 s
+    if device.type == "cuda":  # CPU kernels are deterministic already; asking only slows the start
         torch.use_deterministic_algorithms(True, warn_only=True)  # CUDA lacks a few of them
     model.to(device).train()
     return device
@@ -173,8 +173,8 @@ def train_eq6_naive(model: torch.nn.Module, x, set_id, y, steps: int, batch_size
 def train_listnet(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: int = 64,
                   lr: float = 1e-3, weight_decay: float = 1e-4, seed: int = 0, device="cpu",
                   log: Callable | None = None, log_every: int | None = None) -> dict:
-    """ListNet's top-1 cross-entropy with Eq. 6's calibration terms (`ranking.listnet_loss`) on
-    batches of whole sets of about `batch_size` hypotheses (`ranking.whole_set_batches`)."""
+    """ListNet's top-1 cross-entropy with Eq. 6's calibration terms (`top1.listnet_loss`) on
+    batches of whole sets of about `batch_size` hypotheses (`top1.whole_set_batches`)."""
     batches = whole_set_batches(set_id, batch_size, np.random.default_rng(seed))
     return _train_on_batches(model, x, set_id, y, steps, "listnet", batches, listnet_loss,
                              lr=lr, weight_decay=weight_decay, seed=seed, device=device, log=log,

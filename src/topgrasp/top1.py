@@ -1,6 +1,6 @@
 """Top-1 ranking for hypothesis sets (paper Sec. IV-V): the loss of Eq. 7, its sampler, and
 the comparisons (dense Eq. 6, the naive set sampler). The training loops that use them are in
-`topgrasp.training`, the known-answer sets in `topgrasp.synthetic`.
+`topgrasp.optimization`, the known-answer sets in `topgrasp.synthetic`.
 
 Data: hypotheses are rows; `x` (N, 3, H, W) float16 or float32 (a memmap is fine), `set_id`
 (N,) ints (the hypotheses of one set share an id; rows of a set need not be contiguous) and

@@ -1,7 +1,7 @@
 import pytest
 import torch
 
-from topgrasp.models import GraspCNN, pick_device
+from topgrasp.networks import GraspCNN, pick_device
 
 
 def test_default_sizes():

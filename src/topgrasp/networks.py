@@ -4,7 +4,7 @@ scoring with it (`predict`).
 One network, two objectives: the classification baseline reads the score through a sigmoid
 and trains with binary cross-entropy (`BCEWithLogitsLoss`, numerically the same as a sigmoid
 layer followed by BCE); the ranking model uses the raw score F(x; w) with the loss of Eq. 7
-(`topgrasp.ranking`). The architecture is identical, so the objective is the only difference."""
+(`topgrasp.top1`). The architecture is identical, so the objective is the only difference."""
 
 import numpy as np
 import torch
@@ -17,8 +17,8 @@ class GraspCNN(nn.Module):
     """conv → ReLU → max-pool → fc → ReLU → fc → ReLU → fc, giving one raw score per template.
 
     ReLU and max-pooling commute exactly (values and gradients), so the network pools first and
-    ReLU runs on a quarter of the values. With the convolution in channels-last layout a CPU
-    training step takes about two thirds of the textbook form's time (benchmarks/bench_training.py).
+    ReLU runs on a quarter of the values. The convolution runs in channels-last layout, in which
+    a CPU training step is faster than in the textbook form (benchmarks/bench_training.py).
 
     Sizes with the defaults (size=32, channels=3, conv_channels=16, kernel=5, pool=2,
     hidden=(128, 64)):

@@ -86,8 +86,8 @@ def job(run: Path, group: str, knob: str, method: str, seed: int, training: dict
     start = time.perf_counter()
     result = train_and_score(methods.get(method), group, 0, seed, train, test, settings,
                              settings["device"])
-    sets = score_file_sets(result["scores"], max_k=1).assign(method=f"{method}:{knob}")
-    np.savez(path.with_suffix(".npz"), **{k: np.asarray(v) for k, v in result["history"].items()})
+    sets = score_file_sets(result.scores, max_k=1).assign(method=f"{method}:{knob}")
+    np.savez(path.with_suffix(".npz"), **{k: np.asarray(v) for k, v in result.history.items()})
     sets.assign(seconds=time.perf_counter() - start).to_parquet(path)
     return path
 

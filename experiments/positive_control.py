@@ -70,7 +70,7 @@ def train_job(scenario: str, method: str, seed: int, training: dict, objects: tu
         test = split_files(Path(folder), "test", x, index)
         result = train_and_score(methods.get(method), scenario, 0, seed, train, test,
                                  training, training["device"])
-    sets = score_file_sets(result["scores"], max_k=1)
+    sets = score_file_sets(result.scores, max_k=1)
     kind = index.set_index(["set", "grasp_id_0"])["kind"]
     top = kind.reindex(list(zip(sets["set"], sets["top_grasp"], strict=True))).to_numpy()
     has_easy = sets["set"].isin(index.loc[index["kind"] == "easy", "set"])

@@ -42,19 +42,20 @@ def test_the_job_keeps_the_candidate_of_best_cross_validated_top1(tmp_path, conf
     grid = {"forest": {"trees": [1, 40], "max_depth": [1, None]}}
     training = {**config["training"], "threads": 1, "tune": {"forest": grid}}
     result = train_and_score(forest, "small", 0, 0, train, test, training, None)
-    tried = result["candidates"]
+    tried = result.candidates
     assert [t["candidate"] for t in tried] == [tuning.label(o)
                                                for o in tuning.candidates(forest, grid)]
     best = max(tried, key=lambda t: t["cv_top1"])
-    assert result["tuned"] == best["candidate"] and result["cv_top1"] == best["cv_top1"]
+    assert result.metrics["tuned"] == best["candidate"]
+    assert result.metrics["cv_top1"] == best["cv_top1"]
     assert min(t["cv_top1"] for t in tried) < best["cv_top1"]  # the grid mattered
     # The kept training scores are the chosen candidate's out-of-fold scores.
-    chosen = result["training"]
+    chosen = result.settings
     assert tuning.label({"forest": {k: chosen["forest"][k] for k in ("trees", "max_depth")}}) \
         == best["candidate"]
     oof, _ = out_of_fold_scores(forest, train, chosen, 0, None)
-    kept = result["scores"][result["scores"]["split"] == "train"]
+    kept = result.scores[result.scores["split"] == "train"]
     np.testing.assert_allclose(kept["score"].to_numpy(), oof)
     untuned = train_and_score(forest, "small", 0, 0, train, test,
                               {**training, "tune": None}, None)
-    assert "tuned" not in untuned and untuned["candidates"] == []
+    assert "tuned" not in untuned.metrics and untuned.candidates == []

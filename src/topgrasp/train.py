@@ -11,6 +11,7 @@ stage turns into every metric (topgrasp.evaluate)."""
 
 import json
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -82,20 +83,39 @@ SCORE_COLUMNS = ["method", "group", "standoff", "seed", "split", "set", "object"
                  "y", "p", "score", "fold"]
 
 
+@dataclass
+class TrainingResult:
+    """Everything one training job gives.
+
+    `metrics`: what the job's metrics JSON holds: the job's keys (method, group, standoff,
+    seed), sizes, the template shape, the tuned candidate's label (with a tuning grid), τ,
+    the cross-validated top-1 and the seconds it took. `model`: the final model (None without
+    training data); `history`: its per-step training curves; `scores`: the kept scores
+    (SCORE_COLUMNS); `settings`: the training settings it was trained with (the configured
+    ones, or the tuned candidate's); `candidates`: with a tuning grid, each candidate's label,
+    cross-validated top-1 and τ, else empty."""
+
+    metrics: dict
+    model: object
+    history: dict
+    scores: pd.DataFrame
+    settings: dict
+    candidates: list = field(default_factory=list)
+
+
 def train_and_score(method, group, standoff, seed, train: Split, test: Split, training,
-                    device):
-    """Everything one training job gives: the model, τ, sizes, timings, and the kept scores
-    (out-of-fold scores of the training hypotheses, the final model's of the test ones)."""
+                    device) -> TrainingResult:
+    """One training job: the model, τ, sizes, timings, and the kept scores (out-of-fold scores
+    of the training hypotheses, the final model's of the test ones)."""
     keys = {"method": method.name, "group": group, "standoff": standoff, "seed": seed}
-    result = {**keys, "train_hypotheses": len(train), "test_hypotheses": len(test),
-              "train_sets": int(len(np.unique(train.set_id))),
-              "test_sets": int(len(np.unique(test.set_id))),
-              "template_shape": list(train.x.shape[2:])}
+    metrics = {**keys, "train_hypotheses": len(train), "test_hypotheses": len(test),
+               "train_sets": int(len(np.unique(train.set_id))),
+               "test_sets": int(len(np.unique(test.set_id))),
+               "template_shape": list(train.x.shape[2:])}
     if len(train) == 0 or len(test) == 0 or not (train.y > 0).any():
-        empty = pd.DataFrame(columns=SCORE_COLUMNS)
-        return {**result, "tau": float("nan"), "cv_top1": float("nan"), "model": None,
-                "candidates": [], "training": training,
-                "history": {}, "scores": empty}
+        return TrainingResult(
+            metrics={**metrics, "tau": float("nan"), "cv_top1": float("nan")}, model=None,
+            history={}, scores=pd.DataFrame(columns=SCORE_COLUMNS), settings=training)
     start = time.perf_counter()
     trials = []  # one per candidate of training.tune (one without a grid)
     for override in tuning.candidates(method, (training.get("tune") or {}).get(method.name)):
@@ -108,15 +128,17 @@ def train_and_score(method, group, standoff, seed, train: Split, test: Split, tr
     best = max(trials, key=lambda trial: trial["cv_top1"])  # ties: the earlier candidate
     chosen, train_scores, fold, tau = best["settings"], best["scores"], best["fold"], best["tau"]
     if len(trials) > 1:
-        result["tuned"] = best["candidate"]
+        metrics["tuned"] = best["candidate"]
     model, score, history = fit(method, train, chosen, seed, device, log=tracking.log_step)
     scores = pd.concat([kept_scores(train, "train", train_scores, fold),
                         kept_scores(test, "test", score(np.asarray(test.x)), -1)],
                        ignore_index=True).assign(**keys)[SCORE_COLUMNS]
     tried = [{key: t[key] for key in ("candidate", "cv_top1", "tau")} for t in trials]
-    return {**result, "tau": tau, "cv_top1": best["cv_top1"],
-            "seconds": time.perf_counter() - start, "model": model, "history": history,
-            "scores": scores, "candidates": tried if len(trials) > 1 else [], "training": chosen}
+    return TrainingResult(
+        metrics={**metrics, "tau": tau, "cv_top1": best["cv_top1"],
+                 "seconds": time.perf_counter() - start},
+        model=model, history=history, scores=scores, settings=chosen,
+        candidates=tried if len(trials) > 1 else [])
 
 
 def add_arguments(parser) -> None:
@@ -140,11 +162,12 @@ def add_arguments(parser) -> None:
 DATA_SETTINGS = ("camera", "views", "grasps", "templates", "sets")
 
 
-def model_info(result: dict, config: dict, training: dict, method) -> dict:
-    """What a model file says about its model (topgrasp.model_archive): the job, τ, and the
-    settings of its data and of its method (`training`: as trained, tuned or not)."""
+def model_info(metrics: dict, config: dict, training: dict, method) -> dict:
+    """What a model file says about its model (topgrasp.model_archive): the job and τ (from
+    the job's `metrics`), and the settings of its data and of its method (`training`: as
+    trained, tuned or not)."""
     keys = ("method", "group", "standoff", "seed", "tau", "template_shape")
-    return {**{key: result[key] for key in keys},
+    return {**{key: metrics[key] for key in keys},
             "settings": {**{key: config[key] for key in DATA_SETTINGS},
                          **{key: training[key] for key in method.config}}}
 
@@ -158,21 +181,21 @@ def run(args) -> tracking.Logged:
                     (args.test_templates, args.test_index)))
     result = train_and_score(method, args.group, args.standoff, args.seed, train, test,
                              training, training["device"])
-    model, history, tried = result.pop("model"), result.pop("history"), result.pop("candidates")
-    chosen = result.pop("training")  # the configured settings, or the tuned ones
-    io.write_parquet(args.scores, result.pop("scores"))
-    model_archive.save(model, args.model, model_info(result, args.config, chosen, method))
-    io.write_npz(args.history, **{k: np.asarray(v) for k, v in history.items()})
-    io.write_json(args.metrics, result)
-    print(json.dumps(result, indent=2))
+    model, metrics = result.model, result.metrics
+    io.write_parquet(args.scores, result.scores)
+    model_archive.save(model, args.model,
+                       model_info(metrics, args.config, result.settings, method))
+    io.write_npz(args.history, **{k: np.asarray(v) for k, v in result.history.items()})
+    io.write_json(args.metrics, metrics)
+    print(json.dumps(metrics, indent=2))
     keys = {"method": args.method, "group": args.group, "standoff": args.standoff,
             "seed": args.seed}
-    example = np.zeros((1, 3, *result["template_shape"]), np.float32)
+    example = np.zeros((1, 3, *metrics["template_shape"]), np.float32)
     return tracking.Logged(
         params={**keys, "device": training["device"],
                 "settings": json.dumps(args.config["training"], sort_keys=True)},
-        metrics={k: v for k, v in result.items() if k not in keys},  # those are params
+        metrics={k: v for k, v in metrics.items() if k not in keys},  # those are params
         artifacts=[args.metrics], model=None if model is None else (method.kind, model, example),
         children=[(f"candidate {t['candidate']}", tracking.Logged(
             params={"candidate": t["candidate"]},
-            metrics={"cv_top1": t["cv_top1"], "tau": t["tau"]})) for t in tried])
+            metrics={"cv_top1": t["cv_top1"], "tau": t["tau"]})) for t in result.candidates])

@@ -105,7 +105,7 @@ def decimate(mesh: trimesh.Trimesh, max_faces: int) -> trimesh.Trimesh:
         o3d.utility.Vector3dVector(mesh.vertices), o3d.utility.Vector3iVector(mesh.faces)
     )
     if len(mesh.faces) > 4 * max_faces:
-        # Quadric decimation of a million faces takes ~20 s; first merge vertices on a grid
+        # Quadric decimation of a million faces is slow: first merge vertices on a grid
         # sized for about 2 * max_faces faces (faces ~ 2 * area / voxel^2), then decimate.
         voxel = float(np.sqrt(mesh.area / max_faces))
         o3d_mesh = o3d_mesh.simplify_vertex_clustering(voxel_size=voxel)

@@ -47,7 +47,7 @@ fi
 # resolves environment.txt (a CUDA torch wants its nvidia-* packages, which the lock lacks).
 # --compile-bytecode, as pip does: where PYTHONDONTWRITEBYTECODE is set (this machine kind
 # sets it) nothing else writes the .pyc files, and every job would compile what it imports
-# (about 15 s of a training job, 1 to 3 s of a data job).
+# (docs/benchmarks.md, "Set-up").
 links=${PIP_FIND_LINKS:-$(.venv/bin/python -m pip config get global.find-links 2>/dev/null || true)}
 if [ -n "$links" ] && .venv/bin/python -m pip install -q uv==0.13.8; then
     .venv/bin/uv pip install -q --python .venv/bin/python --no-deps --compile-bytecode \

@@ -43,14 +43,14 @@ set-threads:
   # train: threads come from the config (training.threads), set in rules/train.smk;
   # a value here would override that. Change training.threads instead.
 set-resources:
-  preprocess: {mem_mb: 2000, runtime: 20}   # smoke: 3 s, 200 MB; decimation of big meshes
+  preprocess: {mem_mb: 2000, runtime: 20}   # decimation of big meshes
   catalog: {mem_mb: 1000, runtime: 10}
-  render: {mem_mb: 2000, runtime: 30}       # smoke: 5 s, 360 MB
+  render: {mem_mb: 2000, runtime: 30}
   grasps: {mem_mb: 2000, runtime: 30}
-  simulate: {mem_mb: 2000, runtime: 120}    # smoke: 2 s, 165 MB; scales with grasps x trials
-  templates: {mem_mb: 2000, runtime: 30}    # smoke: 2.5 s, 185 MB
+  simulate: {mem_mb: 2000, runtime: 120}    # scales with grasps x trials
+  templates: {mem_mb: 2000, runtime: 30}
   binarize: {mem_mb: 2000, runtime: 10}
   split: {mem_mb: 1000, runtime: 10}
-  sets: {mem_mb: 8000, runtime: 30}         # smoke: 3 s, 250 MB; holds every object's templates
-  train: {mem_mb: 4000, runtime: 60}        # as in rules/train.smk; smoke: 17 s, 560 MB
+  sets: {mem_mb: 8000, runtime: 30}         # holds every object's templates
+  train: {mem_mb: 4000, runtime: 60}        # as in rules/train.smk
   report: {mem_mb: 2000, runtime: 15}

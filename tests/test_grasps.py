@@ -75,16 +75,16 @@ def test_farthest_points_picks_extremes():
 def test_cli_is_deterministic_and_empty_for_rejected_objects(tmp_path, config):
     import json
 
-    sphere = trimesh.creation.icosphere(subdivisions=2, radius=0.04)
-    sphere.export(tmp_path / "mesh.obj")
-    args = ["grasps", "--config", json.dumps(config), "--seed", "3", "--mesh",
-            str(tmp_path / "mesh.obj")]
+    folder = tmp_path / "ball"  # as preprocess writes it: mesh.obj, meta.json
+    folder.mkdir()
+    trimesh.creation.icosphere(subdivisions=2, radius=0.04).export(folder / "mesh.obj")
+    (folder / "meta.json").write_text(json.dumps({"status": "ok", "reason": ""}))
+    args = ["grasps", "--config", json.dumps(config), "--seed", "3", "--mesh", str(folder)]
     main([*args, "--out", str(tmp_path / "a.parquet")])
     main([*args, "--out", str(tmp_path / "b.parquet")])
     assert (tmp_path / "a.parquet").read_bytes() == (tmp_path / "b.parquet").read_bytes()
-    (tmp_path / "meta.json").write_text(json.dumps({"status": "rejected", "reason": "flat"}))
-    main([*args, "--object-meta", str(tmp_path / "meta.json"), "--out",
-          str(tmp_path / "c.parquet")])
+    (folder / "meta.json").write_text(json.dumps({"status": "rejected", "reason": "flat"}))
+    main([*args, "--out", str(tmp_path / "c.parquet")])
     empty = pd.read_parquet(tmp_path / "c.parquet")
     assert len(empty) == 0
     assert list(empty.columns) == list(pd.read_parquet(tmp_path / "a.parquet").columns)

@@ -275,7 +275,7 @@ def test_cli_writes_views_contract(tmp_path):
     trimesh.creation.cylinder(radius=0.03, height=0.1, sections=32).export(mesh_path)
     out = tmp_path / "views" / "can.npz"
     cfg = small_config(seed=7)
-    assert main(["render", "--config", json.dumps(cfg), "--mesh", str(mesh_path),
+    assert main(["render", "--config", json.dumps(cfg), "--mesh", str(mesh_path.parent),
                  "--seed", "7", "--out", str(out)]) == 0
 
     data = dict(np.load(out))
@@ -313,8 +313,8 @@ def test_rejected_object_gets_empty_views(tmp_path):
     (tmp_path / "mesh.obj").write_text("")
     (tmp_path / "meta.json").write_text(json.dumps({"status": "rejected", "reason": "empty"}))
     out = tmp_path / "render.npz"
-    main(["render", "--config", json.dumps(small_config()), "--mesh", str(tmp_path / "mesh.obj"),
-          "--object-meta", str(tmp_path / "meta.json"), "--seed", "0", "--out", str(out)])
+    main(["render", "--config", json.dumps(small_config()), "--mesh", str(tmp_path), "--seed",
+          "0", "--out", str(out)])
     data = np.load(out)
     assert data["depth"].shape == (0, SMALL["height"], SMALL["width"])
     assert len(data["points"]) == 0 and list(data["view_offsets"]) == [0]

@@ -2,6 +2,7 @@
 labels contract and invalid trials."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -232,8 +233,11 @@ def test_cli_writes_the_robustness_file(box_urdf, tmp_path):
     io.write_parquet(tmp_path / "grasps.parquet", grasps)
     config = cfg(simulation={"trials": 2})
     out = tmp_path / "robustness" / "box.parquet"
+    folder = tmp_path / "box"  # the object's folder from preprocess: its object.urdf
+    folder.mkdir()
+    (folder / "object.urdf").write_text(Path(box_urdf).read_text())
     assert cli.main(["simulate", "--config", json.dumps(config), "--object", "box",
-                     "--urdf", str(box_urdf),
+                     "--mesh", str(folder),
                      "--grasps", str(tmp_path / "grasps.parquet"), "--out", str(out),
                      "--seed", "1"]) == 0
     expected = simulate_grasps(box_urdf, grasps, config, rng(1), progress=False)

@@ -154,14 +154,15 @@ def test_the_command_line_logs_what_a_stage_returns(invocation, tmp_path, config
 
     from topgrasp import cli
 
-    trimesh.creation.icosphere(subdivisions=2, radius=0.04).export(tmp_path / "mesh.obj")
     for name, status in (("ball", "ok"), ("sheet", "rejected")):
-        meta = tmp_path / f"{name}.json"
-        meta.write_text(json.dumps({"status": status, "reason": "flat" * (status != "ok")}))
+        folder = tmp_path / name  # as preprocess writes it: mesh.obj, meta.json
+        folder.mkdir()
+        trimesh.creation.icosphere(subdivisions=2, radius=0.04).export(folder / "mesh.obj")
+        (folder / "meta.json").write_text(
+            json.dumps({"status": status, "reason": "flat" * (status != "ok")}))
         assert cli.main(["grasps", "--config", json.dumps(config), "--rule", "grasps",
-                         "--wildcards", json.dumps({"object": name}), "--object-meta",
-                         str(meta), "--seed", "3", "--mesh", str(tmp_path / "mesh.obj"),
-                         "--out", str(tmp_path / f"{name}.parquet")]) == 0
+                         "--wildcards", json.dumps({"object": name}), "--seed", "3",
+                         "--mesh", str(folder), "--out", str(tmp_path / f"{name}.parquet")]) == 0
     tracking.end_invocation("FINISHED")
 
     client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])

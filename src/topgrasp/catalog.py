@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from topgrasp import io
+from topgrasp.stage import Input, Output, Stage
 from topgrasp.tracking import Logged
 
 if TYPE_CHECKING:
@@ -19,20 +20,23 @@ FIRST = ["object", "source", "group", "status", "reason", "repairs", "scale", "m
          "collision_pieces"]
 
 
+STAGE = Stage({"meshes": Input("each object's folder from preprocess (its meta.json)", many=True),
+               "out": Output("catalog CSV", artifact=True)})
+
+
 def add_arguments(parser) -> None:
-    parser.add_argument("--meta", nargs="+", required=True, help="meta.json of each object")
-    parser.add_argument("--out", required=True, help="catalog CSV")
+    pass
 
 
 def run(args) -> Logged:
-    table = build_catalog(args.meta)
+    table = build_catalog([f"{folder}/meta.json" for folder in args.meshes])
     io.write_csv(args.out, table)
     counts = table.groupby(["group", "status"]).size()
     print(counts.to_string())
     for row in table[table["status"] == "rejected"].itertuples():
         print(f"rejected {row.object}: {row.reason}")
     return Logged(metrics={f"{group or 'ungrouped'}/{status}": n
-                           for (group, status), n in counts.items()}, artifacts=[args.out])
+                           for (group, status), n in counts.items()})
 
 
 def build_catalog(meta_paths) -> pd.DataFrame:

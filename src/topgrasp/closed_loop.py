@@ -23,6 +23,7 @@ from topgrasp.execute import perturbed_trials, success_metrics
 from topgrasp.predict import candidates, choose
 from topgrasp.render import load_mesh, make_scene, mesh_normals, render_views
 from topgrasp.simulate import OUTCOMES, GraspSimulator
+from topgrasp.stage import Input, Output, Stage
 from topgrasp.tracking import Logged
 
 VIEWPOINT_STREAM, TRIAL_STREAM, RANDOM_STREAM = 3, 4, 5
@@ -31,16 +32,20 @@ COLUMNS = ["method", "group", "standoff", "seed", "set", "object", "view", "hypo
            "quat_z", "quat_w", "trials", *OUTCOMES, "success_rate"]
 
 
+STAGE = Stage({
+    "split": Input("results/dataset/split.csv"),
+    "models": Input("the job's model files", many=True),
+    "meshes": Input("the mesh folders (results/meshes/{object}) of the group's objects",
+                    many=True, optional=True),
+    "out": Output("closed-loop parquet"),
+})
+
+
 def add_arguments(parser) -> None:
     parser.add_argument("--group", required=True)
     parser.add_argument("--standoff", type=int, choices=(0, 1), required=True)
     parser.add_argument("--seed", type=int, required=True, help="the training seed")
-    parser.add_argument("--split", required=True, help="results/dataset/split.csv")
-    parser.add_argument("--models", nargs="+", required=True, help="the job's model files")
-    parser.add_argument("--meshes", nargs="*", default=[],
-                        help="the mesh folders (results/meshes/{object}) of the group's objects")
     parser.add_argument("--seeds", type=int, nargs="*", default=[], help="their own seeds")
-    parser.add_argument("--out", required=True, help="closed-loop parquet to write")
 
 
 def unseen_viewpoints(count: int, radius: float, rng: np.random.Generator) -> np.ndarray:

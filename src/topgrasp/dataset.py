@@ -16,6 +16,7 @@ import pandas as pd
 
 from topgrasp import io
 from topgrasp.sources import GROUPS
+from topgrasp.stage import Input, Output, Stage
 from topgrasp.tracking import Logged
 
 SPLITS = ("train", "test")
@@ -83,30 +84,34 @@ def statistics(table: pd.DataFrame, group: str, split: str, objects: int) -> dic
     }
 
 
-def add_arguments(parser) -> None:
-    sub = parser.add_subparsers(dest="step", required=True)
-    b = sub.add_parser("binarize", help="labels with y from p")
-    b.add_argument("--objects", nargs="+", required=True, help="object names")
-    b.add_argument("--robustness", nargs="+", required=True,
-                   help="robustness parquet of each object, in the order of --objects")
-    b.add_argument("--out", required=True)
-    s = sub.add_parser("split", help="objects to train / test")
-    s.add_argument("--catalog", required=True)
-    s.add_argument("--labels", required=True, help="binarized labels")
-    s.add_argument("--out", required=True)
-    d = sub.add_parser("sets", help="hypothesis sets, arrays and statistics")
-    d.add_argument("--objects", nargs="+", required=True, help="object names")
-    d.add_argument("--index", nargs="+", required=True,
-                   help="templates index of each object, in the order of --objects")
-    d.add_argument("--templates", nargs="+", required=True,
-                   help="templates npz of each object, in the order of --objects")
-    d.add_argument("--labels", required=True)
-    d.add_argument("--split", required=True)
-    d.add_argument("--arrays", nargs=len(PARTS), required=True,
-                   help=f"template arrays (.npy) to write, one per (group, split) in {PARTS}")
-    d.add_argument("--indexes", nargs=len(PARTS), required=True,
-                   help="their indexes (Parquet), in the same order")
-    d.add_argument("--stats", required=True, help="statistics CSV to write")
+STEPS = {
+    "binarize": Stage(help="labels with y from p", files={
+        "robustness": Input("robustness parquet of each object, in the order of --objects",
+                            many=True),
+        "out": Output("labels parquet"),
+    }),
+    "split": Stage(help="objects to train / test", files={
+        "catalog": Input("results/catalog.csv"),
+        "labels": Input("binarized labels"),
+        "out": Output("split CSV"),
+    }),
+    "sets": Stage(help="hypothesis sets, arrays and statistics", live=True, files={
+        "index": Input("templates index of each object, in the order of --objects", many=True),
+        "templates": Input("templates npz of each object, in the order of --objects",
+                           many=True),
+        "labels": Input("binarized labels"),
+        "split": Input("results/dataset/split.csv"),
+        "arrays": Output("template arrays (.npy), one per (group, split) in the order of PARTS",
+                         many=True),
+        "indexes": Output("their indexes (Parquet), in the same order", many=True),
+        "stats": Output("statistics CSV", artifact=True),
+    }),
+}
+
+
+def add_arguments(parser, step: str) -> None:
+    if step in ("binarize", "sets"):
+        parser.add_argument("--objects", nargs="+", required=True, help="object names")
 
 
 # The (group, split) parts of the training input, in the order the sets rule names them.
@@ -179,5 +184,4 @@ def write_sets(args) -> Logged:
     return Logged(params={"max_angle_deg": settings["max_angle_deg"]},
                   metrics={f"{row['group']}/{row['split']}/{key}": value
                            for row in rows for key, value in row.items()
-                           if key not in ("group", "split")},
-                  artifacts=[args.stats])
+                           if key not in ("group", "split")})

@@ -26,6 +26,7 @@ import pandas as pd
 
 from topgrasp import intervals, io, methods, tracking
 from topgrasp.methods import BASELINES, OURS
+from topgrasp.stage import Input, Output, Stage
 
 # Per-set columns that are averaged into metrics; precision@k columns are added by k.
 SET_METRICS = ("top1", "top1_with_positive", "top_p", "oracle_p", "random_p",
@@ -286,11 +287,16 @@ def verdict(low: float, high: float) -> str:
     return "above 0" if low > 0 else "below 0" if high < 0 else "straddles 0"
 
 
+STAGE = Stage(live=True, files={
+    "scores": Input("kept scores of each job", many=True),
+    "sets": Output("per-set table (Parquet)"),
+    "summary": Output("metrics with intervals (CSV)", artifact=True),
+    "differences": Output("OURS − best baseline (CSV)", artifact=True),
+})
+
+
 def add_arguments(parser) -> None:
-    parser.add_argument("--scores", nargs="+", required=True, help="kept scores of each job")
-    parser.add_argument("--sets", required=True, help="per-set table to write (Parquet)")
-    parser.add_argument("--summary", required=True, help="metrics with intervals (CSV)")
-    parser.add_argument("--differences", required=True, help="OURS − best baseline (CSV)")
+    pass
 
 
 def summary_metrics(summary: pd.DataFrame, differences: pd.DataFrame) -> dict:
@@ -323,5 +329,4 @@ def run(args) -> tracking.Logged:
         metrics={f"{r.metric}/{r.method}/{r.group}/standoff{r.standoff}{suffix}": value
                  for r in summary.itertuples()
                  for suffix, value in (("", r.value), ("/low", r.low), ("/high", r.high))},
-        artifacts=[args.summary, args.differences],
         parent_metrics=summary_metrics(summary, differences))

@@ -21,6 +21,7 @@ import pandas as pd
 from topgrasp import io
 from topgrasp.evaluate import score_file_sets
 from topgrasp.simulate import OUTCOMES, GraspSimulator, perturb_pose, perturbations
+from topgrasp.stage import Input, Output, Stage
 from topgrasp.tracking import Logged
 
 EXECUTION_STREAM = 1  # the trials' draws: SeedSequence([object seed, 1, grasp id])
@@ -31,19 +32,23 @@ COLUMNS = ["method", "group", "standoff", "seed", "set", "object", "grasp_id", "
            "trials", *OUTCOMES, "success_rate"]
 
 
+# Either --scores (the execute rule) or --test-index (execute_references).
+STAGE = Stage({
+    "scores": Input("one training job's kept scores: execute its picks", optional=True),
+    "test_index": Input("a group's test index: execute the references", optional=True),
+    "meshes": Input("the mesh folders (results/meshes/{object}) of the group's objects",
+                    many=True, optional=True),
+    "grasps": Input("their grasps parquet files", many=True, optional=True),
+    "out": Output("executions parquet"),
+})
+
+
 def add_arguments(parser) -> None:
-    picks = parser.add_mutually_exclusive_group(required=True)
-    picks.add_argument("--scores", help="one training job's kept scores: execute its picks")
-    picks.add_argument("--test-index", help="a group's test index: execute the references")
     parser.add_argument("--method", help="the job's method (with --scores)")
     parser.add_argument("--seed", type=int, default=-1, help="the job's seed (with --scores)")
     parser.add_argument("--group", required=True)
     parser.add_argument("--standoff", type=int, choices=(0, 1), required=True)
-    parser.add_argument("--meshes", nargs="*", default=[],
-                        help="the mesh folders (results/meshes/{object}) of the group's objects")
-    parser.add_argument("--grasps", nargs="*", default=[], help="their grasps parquet files")
     parser.add_argument("--seeds", type=int, nargs="*", default=[], help="their own seeds")
-    parser.add_argument("--out", required=True, help="executions parquet to write")
 
 
 def method_picks(scores: pd.DataFrame) -> pd.DataFrame:
@@ -126,6 +131,8 @@ def read_objects(args) -> dict:
 
 
 def run(args) -> Logged:
+    if (args.scores is None) == (args.test_index is None):
+        raise SystemExit("topgrasp execute: give one of --scores and --test-index")
     objects = read_objects(args)
     keys = {"group": args.group, "standoff": args.standoff}
     if args.scores:

@@ -11,17 +11,18 @@ import pandas as pd
 
 from topgrasp import io
 from topgrasp.geometry import hand_rotation, matrix_to_quaternion
+from topgrasp.stage import MESH_FOLDER, Output, Stage
 from topgrasp.tracking import Logged
+
+STAGE = Stage({"mesh": MESH_FOLDER, "out": Output("grasps parquet")})
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--mesh", required=True, help="preprocessed mesh.obj (object frame)")
     parser.add_argument("--seed", type=int, required=True, help="the object's own seed")
-    parser.add_argument("--out", required=True, help="grasps parquet")
 
 
 def run(args) -> Logged:
-    vertices, faces = io.read_obj(args.mesh)
+    vertices, faces = io.read_obj(f"{args.mesh}/mesh.obj")
     return _write(args, sample_grasps(vertices[faces], args.config["grasps"],
                                       np.random.default_rng(args.seed)))
 

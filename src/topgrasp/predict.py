@@ -20,21 +20,26 @@ import pandas as pd
 from topgrasp import methods, model_file
 from topgrasp.geometry import look_at
 from topgrasp.grasps import farthest_points, grasp_table
+from topgrasp.stage import Input, Output, Stage
 from topgrasp.templates import object_templates, project
 
 CLOUD_SUFFIXES = (".ply", ".pcd")
 
 
+STAGE = Stage({
+    "model": Input("a model file from results/models/"),
+    "cloud": Input("segmented object cloud, PLY or PCD"),
+    "image": Output("a drawing of the cloud and the chosen grasp (PNG)", optional=True),
+})
+
+
 def add_arguments(parser) -> None:
-    parser.add_argument("--model", required=True, help="a model file from results/models/")
-    parser.add_argument("--cloud", required=True, help="segmented object cloud, PLY or PCD")
     parser.add_argument("--viewpoint", type=float, nargs=3, required=True,
                         metavar=("X", "Y", "Z"), help="camera position in the cloud's frame")
     parser.add_argument("--target", type=float, nargs=3, metavar=("X", "Y", "Z"),
                         help="where the camera looks (default: the cloud's centroid)")
     parser.add_argument("--contact-points", type=int,
                         help="contact points to try (default: as many as in training)")
-    parser.add_argument("--image", help="draw the cloud and the chosen grasp to this PNG")
 
 
 def read_cloud(path) -> np.ndarray:

@@ -17,6 +17,7 @@ import trimesh
 from topgrasp import io
 from topgrasp.bottles import bottle_mesh
 from topgrasp.sources import SIZE_GROUPS
+from topgrasp.stage import Input, Output, Stage
 from topgrasp.tracking import Logged
 
 # A mesh where fewer than this share of triangles share an edge with another is a soup.
@@ -27,19 +28,21 @@ class RejectedMesh(Exception):
     """The mesh cannot be used; the message is the catalog's reason."""
 
 
+STAGE = Stage({"path": Input("mesh file (none for generated bottles)", optional=True),
+               "out": Output("output folder results/meshes/{object}")})
+
+
 def add_arguments(parser) -> None:
     parser.add_argument("--object", required=True, help="object name")
     parser.add_argument("--source", required=True, help="random_urdfs, named, bottles, mesh_dir")
-    parser.add_argument("--path", default="", help="mesh file (empty for generated bottles)")
     parser.add_argument("--group", default="", help="group; empty = by the mesh's size")
     parser.add_argument("--target-extent", type=float, default=float("nan"))
     parser.add_argument("--seed", type=int, required=True, help="the object's own seed")
-    parser.add_argument("--out", required=True, help="output folder results/meshes/{object}")
 
 
 def run(args) -> Logged:
     meta = preprocess(
-        args.object, args.source, args.path, args.group or None, args.target_extent,
+        args.object, args.source, args.path or "", args.group or None, args.target_extent,
         args.seed, Path(args.out), args.config,
     )
     print(json.dumps(meta, indent=2))

@@ -16,6 +16,7 @@ import numpy as np
 from topgrasp.geometry import fibonacci_sphere, look_at
 from topgrasp.io import read_obj, write_npz
 from topgrasp.open3d_core import open3d_core
+from topgrasp.stage import MESH_FOLDER, Output, Stage
 from topgrasp.tracking import Logged
 
 o3d = open3d_core()
@@ -314,14 +315,16 @@ def empty_views(camera: dict) -> dict:
     }
 
 
+STAGE = Stage({"mesh": MESH_FOLDER, "out": Output("views .npz, results/views/{object}.npz")})
+
+
 def add_arguments(parser) -> None:
-    parser.add_argument("--mesh", required=True, help="mesh in the object frame (mesh.obj)")
     parser.add_argument("--seed", type=int, required=True, help="the object's own seed")
-    parser.add_argument("--out", required=True, help="output .npz (results/views/{object}.npz)")
 
 
 def run(args) -> Logged:
-    return _write(args, render_views(args.mesh, args.config, np.random.default_rng(args.seed)))
+    return _write(args, render_views(f"{args.mesh}/mesh.obj", args.config,
+                                     np.random.default_rng(args.seed)))
 
 
 def write_empty(args) -> Logged:

@@ -23,6 +23,7 @@ import pandas as pd  # noqa: E402
 
 from topgrasp import io  # noqa: E402
 from topgrasp.sources import GROUPS  # noqa: E402
+from topgrasp.stage import Input, Output, Stage  # noqa: E402
 from topgrasp.tables import (  # noqa: E402
     REFERENCES,
     ROWS,
@@ -119,42 +120,43 @@ def save(figure, path: Path) -> None:
     plt.close(figure)
 
 
+STAGE = Stage(live=True, files={
+    "summary": Input("results/evaluation/summary.csv"),
+    "differences": Input("results/evaluation/differences.csv"),
+    "stats": Input("results/dataset/stats.csv"),
+    "fig6_histories": Input(f"ranking training history of each group, in the order {GROUPS}",
+                            many=True),
+    "executions": Input("the execute stage's files", many=True),
+    "closed_loop": Input("the closed_loop stage's files", many=True),
+    "table5_csv": Output("Table 5 as CSV, in the order of --standoffs", many=True,
+                         artifact=True),
+    "table5_md": Output("the same as Markdown", many=True, artifact=True),
+    "table5_png": Output("the same as PNG", many=True, artifact=True),
+    "intervals": Output("interval figure (PNG)", artifact=True),
+    "metrics_csv": Output("metrics table (CSV)", artifact=True),
+    "metrics_md": Output("the same as Markdown", artifact=True),
+    "methods_csv": Output("every method's top-1, first stand-off (CSV)", artifact=True),
+    "methods_md": Output("the same as Markdown", artifact=True),
+    "protocols_csv": Output("Table 5 under both threshold protocols, first stand-off (CSV)",
+                            artifact=True),
+    "protocols_md": Output("the same as Markdown", artifact=True),
+    "fig6": Output("Fig. 6 (PNG)", artifact=True),
+    "execution_csv": Output("the execute stage's rows, all jobs together (CSV)"),
+    "execution_table_csv": Output("their success rate per method and group, per stand-off "
+                                  "(CSV)", artifact=True),
+    "execution_table_md": Output("the same as Markdown", artifact=True),
+    "execution_intervals": Output("executed success with intervals, first stand-off (PNG)",
+                                  artifact=True),
+    "closed_loop_csv": Output("the closed_loop stage's rows, all jobs together (CSV)"),
+    "closed_loop_table_csv": Output("their success rate per method and group, per stand-off "
+                                    "(CSV)", artifact=True),
+    "closed_loop_table_md": Output("the same as Markdown", artifact=True),
+})
+
+
 def add_arguments(parser) -> None:
-    parser.add_argument("--summary", required=True, help="results/evaluation/summary.csv")
-    parser.add_argument("--differences", required=True, help="results/evaluation/differences.csv")
-    parser.add_argument("--stats", required=True, help="results/dataset/stats.csv")
-    parser.add_argument("--fig6-histories", nargs=len(GROUPS), required=True,
-                        help=f"ranking training history of each group, in the order {GROUPS}")
     parser.add_argument("--standoffs", type=int, nargs="+", required=True,
                         help="the trained stand-offs, one Table 5 each")
-    for ext in ("csv", "md", "png"):
-        parser.add_argument(f"--table5-{ext}", nargs="+", required=True,
-                            help=f"Table 5 as {ext} to write, in the order of --standoffs")
-    parser.add_argument("--intervals", required=True, help="interval figure to write (PNG)")
-    parser.add_argument("--metrics-csv", required=True, help="metrics table to write (CSV)")
-    parser.add_argument("--metrics-md", required=True, help="metrics table to write (Markdown)")
-    parser.add_argument("--methods-csv", required=True,
-                        help="every method's top-1, first stand-off, to write (CSV)")
-    parser.add_argument("--methods-md", required=True, help="the same as Markdown")
-    parser.add_argument("--protocols-csv", required=True,
-                        help="Table 5 under both threshold protocols, first stand-off (CSV)")
-    parser.add_argument("--protocols-md", required=True, help="the same as Markdown")
-    parser.add_argument("--fig6", required=True, help="Fig. 6 to write (PNG)")
-    add_execution_arguments(parser, "--executions", "execution", "the execute stage's")
-    parser.add_argument("--execution-intervals", required=True,
-                        help="executed success with intervals, first stand-off (PNG)")
-    add_execution_arguments(parser, "--closed-loop", "closed-loop", "the closed_loop stage's")
-
-
-def add_execution_arguments(parser, inputs: str, prefix: str, stage: str) -> None:
-    """The files of executed grasps (`inputs`) and the three outputs made of them: all rows
-    as one CSV, and the success-rate table as CSV and Markdown."""
-    parser.add_argument(inputs, nargs="+", required=True, help=f"{stage} files")
-    parser.add_argument(f"--{prefix}-csv", required=True,
-                        help=f"{stage} rows, all jobs together, to write (CSV)")
-    parser.add_argument(f"--{prefix}-table-csv", required=True,
-                        help="their success rate per method and group, per stand-off (CSV)")
-    parser.add_argument(f"--{prefix}-table-md", required=True, help="the same as Markdown")
 
 
 def run(args) -> Logged:
@@ -196,17 +198,10 @@ def run(args) -> Logged:
                               args.closed_loop_table_csv, args.closed_loop_table_md,
                               "the closed loop's grasp (unseen views, topgrasp predict)",
                               summary)
-    written = [path for table in tables for path in table[1:]]
-    return Logged(artifacts=[*written, args.intervals, args.metrics_csv, args.metrics_md,
-                             args.methods_csv, args.methods_md, args.protocols_csv,
-                             args.protocols_md, args.fig6,
-                             args.execution_table_csv, args.execution_table_md,
-                             args.execution_intervals, args.closed_loop_table_csv,
-                             args.closed_loop_table_md],
-                  parent_metrics={f"{prefix}/{r.method}/{r.group}/standoff{r.standoff}": r.value
-                                  for prefix, rows in (("executed", execution),
-                                                       ("closed_loop", closed))
-                                  for r in rows.itertuples() if r.metric == "success_rate"})
+    rates = {f"{prefix}/{r.method}/{r.group}/standoff{r.standoff}": r.value
+             for prefix, rows in (("executed", execution), ("closed_loop", closed))
+             for r in rows.itertuples() if r.metric == "success_rate"}
+    return Logged(parent_metrics=rates)
 
 
 def report_execution(args, summary: pd.DataFrame) -> pd.DataFrame:

@@ -32,6 +32,7 @@ import pybullet as p
 from tqdm import tqdm
 
 from topgrasp import io
+from topgrasp.stage import MESH_FOLDER, Input, Output, Stage
 from topgrasp.tracking import Logged
 
 OUTCOMES = ("collision", "no_contact", "slipped", "success", "invalid")
@@ -42,12 +43,13 @@ FINGERS = (0, 1)  # joint (= link) indices of the right and left finger in gripp
 MAX_SWEEPS = 50  # getClosestPoints queries per approach sweep
 
 
+STAGE = Stage({"mesh": MESH_FOLDER, "grasps": Input("grasps parquet"),
+               "out": Output("robustness parquet")})
+
+
 def add_arguments(parser) -> None:
     parser.add_argument("--object", required=True, help="object name (for the log)")
-    parser.add_argument("--urdf", required=True, help="the object's URDF (object frame)")
-    parser.add_argument("--grasps", required=True, help="grasps parquet")
     parser.add_argument("--seed", type=int, required=True, help="the object's own seed")
-    parser.add_argument("--out", required=True, help="robustness parquet")
 
 
 def run(args) -> Logged:
@@ -61,7 +63,7 @@ def write_empty(args) -> Logged:
 
 
 def _simulate(args, grasps: pd.DataFrame) -> Logged:
-    labels = simulate_grasps(args.urdf, grasps, args.config,
+    labels = simulate_grasps(f"{args.mesh}/object.urdf", grasps, args.config,
                              np.random.default_rng(args.seed), args.object)
     io.write_parquet(args.out, labels)
     print(f"{args.object}: {len(labels)} grasps, {int(labels['success'].sum())} successful "

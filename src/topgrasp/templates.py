@@ -19,19 +19,25 @@ import pandas as pd
 
 from topgrasp import io
 from topgrasp.geometry import hand_rotation
+from topgrasp.stage import MESH_FOLDER, Input, Output, Stage
 from topgrasp.tracking import Logged
 
 INDEX_COLUMNS = ["object", "view", "point_id", "roll_id", "grasp_id_0", "grasp_id_1", "angle",
                  "surface_points", "row", "col"]
 
 
+STAGE = Stage({
+    "mesh": MESH_FOLDER,
+    "views": Input("views npz"),
+    "grasps": Input("grasps parquet"),
+    "out": Output("templates npz"),
+    "index": Output("templates index parquet"),
+    "figure": Output("picture of a few templates (PNG)", artifact=True),
+})
+
+
 def add_arguments(parser) -> None:
     parser.add_argument("--object", required=True)
-    parser.add_argument("--views", required=True, help="views npz")
-    parser.add_argument("--grasps", required=True, help="grasps parquet")
-    parser.add_argument("--out", required=True, help="templates npz")
-    parser.add_argument("--index", required=True, help="templates index parquet")
-    parser.add_argument("--figure", required=True, help="picture of a few templates (PNG)")
 
 
 def template_frames(grasps: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
@@ -206,5 +212,4 @@ def _extract(args, grasps: pd.DataFrame) -> Logged:
 
     plot_templates(Path(args.figure), args.object, views, templates, index)
     print(f"{len(templates)} templates from {index['view'].nunique()} views")
-    return Logged(metrics={"templates": len(templates), "views": index["view"].nunique()},
-                  artifacts=[args.figure])
+    return Logged(metrics={"templates": len(templates), "views": index["view"].nunique()})

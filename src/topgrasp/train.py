@@ -17,6 +17,7 @@ import pandas as pd
 
 from topgrasp import io, methods, model_file, tracking, tuning
 from topgrasp.evaluate import choose_threshold, object_folds, top1_accuracy
+from topgrasp.stage import Input, Output, Stage
 
 
 class Split:
@@ -124,16 +125,19 @@ def add_arguments(parser) -> None:
     parser.add_argument("--group", required=True)
     parser.add_argument("--standoff", type=int, choices=(0, 1), required=True)
     parser.add_argument("--seed", type=int, required=True)
-    for split in ("train", "test"):
-        parser.add_argument(f"--{split}-templates", required=True,
-                            help=f"the group's {split} templates array (.npy)")
-        parser.add_argument(f"--{split}-index", required=True,
-                            help=f"the group's {split} index (Parquet)")
-    parser.add_argument("--model", required=True, help="model file to write")
-    parser.add_argument("--metrics", required=True, help="metrics JSON to write")
-    parser.add_argument("--history", required=True, help="training history (.npz) to write")
-    parser.add_argument("--scores", required=True, help="kept scores to write (Parquet)")
     parser.add_argument("--threads", type=int, default=1)
+
+
+STAGE = Stage(live=True, files={
+    "train_templates": Input("the group's train templates array (.npy)"),
+    "train_index": Input("the group's train index (Parquet)"),
+    "test_templates": Input("the group's test templates array (.npy)"),
+    "test_index": Input("the group's test index (Parquet)"),
+    "model": Output("model file"),
+    "metrics": Output("metrics JSON", artifact=True),
+    "history": Output("training history (.npz)"),
+    "scores": Output("kept scores (Parquet)"),
+})
 
 
 # Settings that made a model's training data: topgrasp predict extracts templates with them.
@@ -172,7 +176,7 @@ def run(args) -> tracking.Logged:
         params={**keys, "device": training["device"],
                 "settings": json.dumps(args.config["training"], sort_keys=True)},
         metrics={k: v for k, v in result.items() if k not in keys},  # those are params
-        artifacts=[args.metrics], model=None if model is None else (method.kind, model, example),
+        model=None if model is None else (method.kind, model, example),
         children=[(f"candidate {t['candidate']}", tracking.Logged(
             params={"candidate": t["candidate"]},
             metrics={"cv_top1": t["cv_top1"], "tau": t["tau"]})) for t in tried])

@@ -1,6 +1,7 @@
 # Helpers for all stages: the object table and each stage's slice of the config.
 import json
 import os
+import shlex
 import sys
 
 from snakemake.exceptions import WorkflowError
@@ -28,6 +29,22 @@ def stage_config(*keys):
 
     Passed as a param, so Snakemake reruns a stage exactly when one of its keys changes."""
     return json.dumps({"seed": config["seed"], **{k: config[k] for k in keys}}, sort_keys=True)
+
+
+def stage_files(wildcards, input, output):
+    """The job's named inputs and outputs as `--name path...` flags for `topgrasp STAGE`,
+    whose module declares the same names (topgrasp.stage): each file is named once, here in
+    the rule. A list passes all its paths; an empty one passes no flag."""
+    flags = []
+    for files in (input, output):
+        named = dict(files.items())
+        if sum(len(p) if isinstance(p, list) else 1 for p in named.values()) != len(files):
+            raise WorkflowError(f"name every input and output of a stage's rule: {files}")
+        for name, paths in named.items():
+            paths = paths if isinstance(paths, list) else [paths]
+            if paths:
+                flags += ["--" + name.replace("_", "-"), *map(shlex.quote, paths)]
+    return " ".join(flags)
 
 
 def job_wildcards(wildcards):

@@ -1,18 +1,19 @@
 rule binarize:
     input:
-        expand("results/robustness/{object}.parquet", object=OBJECTS.index),
+        robustness=expand("results/robustness/{object}.parquet", object=OBJECTS.index),
     output:
-        "results/dataset/labels.parquet",
+        out="results/dataset/labels.parquet",
     log:
         "logs/dataset/binarize.log",
     conda:
         "../envs/topgrasp.yaml"
     params:
         config=stage_config("labels"),
+        files=stage_files,
         objects=list(OBJECTS.index),
     shell:
         "topgrasp dataset --config {params.config:q} --rule binarize binarize"
-        " --objects {params.objects:q} --robustness {input:q} --out {output:q} > {log:q} 2>&1"
+        " {params.files} --objects {params.objects:q} > {log:q} 2>&1"
 
 
 rule split:
@@ -20,17 +21,17 @@ rule split:
         catalog="results/catalog.csv",
         labels="results/dataset/labels.parquet",
     output:
-        "results/dataset/split.csv",
+        out="results/dataset/split.csv",
     log:
         "logs/dataset/split.log",
     conda:
         "../envs/topgrasp.yaml"
     params:
         config=stage_config("split"),
+        files=stage_files,
     shell:
-        "topgrasp dataset --config {params.config:q} --rule split split"
-        " --catalog {input.catalog:q}"
-        " --labels {input.labels:q} --out {output:q} > {log:q} 2>&1"
+        "topgrasp dataset --config {params.config:q} --rule split split {params.files}"
+        " > {log:q} 2>&1"
 
 
 rule sets:
@@ -41,7 +42,7 @@ rule sets:
         split="results/dataset/split.csv",
     output:
         arrays=DATASET_ARRAYS,
-        index=DATASET_INDEXES,
+        indexes=DATASET_INDEXES,
         stats=report("results/dataset/stats.csv", caption="../report/stats.rst", category="Dataset"),
     log:
         "logs/dataset/sets.log",
@@ -51,9 +52,8 @@ rule sets:
         "../envs/topgrasp.yaml"
     params:
         config=stage_config("sets"),
+        files=stage_files,
         objects=list(OBJECTS.index),
     shell:
-        "topgrasp dataset --config {params.config:q} --rule sets sets"
-        " --objects {params.objects:q} --index {input.index:q} --templates {input.templates:q}"
-        " --labels {input.labels:q} --split {input.split:q} --arrays {output.arrays:q}"
-        " --indexes {output.index:q} --stats {output.stats:q} > {log:q} 2>&1"
+        "topgrasp dataset --config {params.config:q} --rule sets sets {params.files}"
+        " --objects {params.objects:q} > {log:q} 2>&1"

@@ -1,6 +1,6 @@
 rule evaluate:
     input:
-        TRAINING_SCORES,
+        scores=TRAINING_SCORES,
     output:
         sets="results/evaluation/sets.parquet",
         summary=report(
@@ -13,7 +13,7 @@ rule evaluate:
         "../envs/topgrasp.yaml"
     params:
         config=stage_config("evaluation"),
+        files=stage_files,
     shell:
-        "topgrasp evaluate --config {params.config:q} --rule evaluate --scores {input:q}"
-        " --sets {output.sets:q}"
-        " --summary {output.summary:q} --differences {output.differences:q} > {log:q} 2>&1"
+        "topgrasp evaluate --config {params.config:q} --rule evaluate {params.files}"
+        " > {log:q} 2>&1"

@@ -6,7 +6,7 @@ rule execute:
         meshes=group_files("results/meshes/{object}"),
         grasps=group_files("results/grasps/{object}.parquet"),
     output:
-        f"results/execution/{TRAINING_JOBS}.parquet",
+        out=f"results/execution/{TRAINING_JOBS}.parquet",
     log:
         "logs/execute/{method}_{group}_standoff{standoff}_seed{seed}.log",
     benchmark:
@@ -17,13 +17,13 @@ rule execute:
         config=stage_config("gripper", "simulation", "execution"),
         seeds=group_field("seed"),
         wildcards=job_wildcards,
+        files=stage_files,
     shell:
         "topgrasp execute --config {params.config:q} --rule execute"
-        " --wildcards {params.wildcards:q} --scores {input.scores:q}"
+        " --wildcards {params.wildcards:q} {params.files}"
         " --method {wildcards.method} --seed {wildcards.seed}"
         " --group {wildcards.group} --standoff {wildcards.standoff}"
-        " --meshes {input.meshes:q} --grasps {input.grasps:q}"
-        " --seeds {params.seeds} --out {output:q} > {log:q} 2>&1"
+        " --seeds {params.seeds} > {log:q} 2>&1"
 
 
 rule execute_references:
@@ -32,7 +32,7 @@ rule execute_references:
         meshes=group_files("results/meshes/{object}"),
         grasps=group_files("results/grasps/{object}.parquet"),
     output:
-        "results/execution/references/{group}_standoff{standoff}.parquet",
+        out="results/execution/references/{group}_standoff{standoff}.parquet",
     log:
         "logs/execute/references_{group}_standoff{standoff}.log",
     benchmark:
@@ -43,12 +43,12 @@ rule execute_references:
         config=stage_config("gripper", "simulation", "execution"),
         seeds=group_field("seed"),
         wildcards=job_wildcards,
+        files=stage_files,
     shell:
         "topgrasp execute --config {params.config:q} --rule execute_references"
-        " --wildcards {params.wildcards:q} --test-index {input.test_index:q}"
+        " --wildcards {params.wildcards:q} {params.files}"
         " --group {wildcards.group} --standoff {wildcards.standoff}"
-        " --meshes {input.meshes:q} --grasps {input.grasps:q}"
-        " --seeds {params.seeds} --out {output:q} > {log:q} 2>&1"
+        " --seeds {params.seeds} > {log:q} 2>&1"
 
 
 # The deployed system, end to end (docs/execution.md): unseen views of each test object,
@@ -62,7 +62,7 @@ rule closed_loop:
         ),
         meshes=group_files("results/meshes/{object}"),
     output:
-        "results/closed_loop/{group}_standoff{standoff}_seed{seed}.parquet",
+        out="results/closed_loop/{group}_standoff{standoff}_seed{seed}.parquet",
     log:
         "logs/closed_loop/{group}_standoff{standoff}_seed{seed}.log",
     benchmark:
@@ -75,9 +75,9 @@ rule closed_loop:
         ),
         seeds=group_field("seed"),
         wildcards=job_wildcards,
+        files=stage_files,
     shell:
         "topgrasp closed-loop --config {params.config:q} --rule closed_loop"
-        " --wildcards {params.wildcards:q} --split {input.split:q} --models {input.models:q}"
+        " --wildcards {params.wildcards:q} {params.files}"
         " --group {wildcards.group} --standoff {wildcards.standoff} --seed {wildcards.seed}"
-        " --meshes {input.meshes:q} --seeds {params.seeds}"
-        " --out {output:q} > {log:q} 2>&1"
+        " --seeds {params.seeds} > {log:q} 2>&1"

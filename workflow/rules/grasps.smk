@@ -1,8 +1,8 @@
 rule grasps:
     input:
-        "results/meshes/{object}",
+        mesh="results/meshes/{object}",
     output:
-        "results/grasps/{object}.parquet",
+        out="results/grasps/{object}.parquet",
     log:
         "logs/grasps/{object}.log",
     benchmark:
@@ -13,7 +13,7 @@ rule grasps:
         config=stage_config("grasps"),
         seed=object_field("seed"),
         wildcards=job_wildcards,
+        files=stage_files,
     shell:
         "topgrasp grasps --config {params.config:q} --rule grasps"
-        " --wildcards {params.wildcards:q} --object-meta {input:q}/meta.json"
-        " --seed {params.seed} --mesh {input:q}/mesh.obj --out {output:q} > {log:q} 2>&1"
+        " --wildcards {params.wildcards:q} {params.files} --seed {params.seed} > {log:q} 2>&1"

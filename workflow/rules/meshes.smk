@@ -1,8 +1,8 @@
 rule preprocess:
     input:
-        source_mesh,
+        path=source_mesh,
     output:
-        directory("results/meshes/{object}"),
+        out=directory("results/meshes/{object}"),
     log:
         "logs/preprocess/{object}.log",
     benchmark:
@@ -12,29 +12,28 @@ rule preprocess:
     params:
         config=stage_config("size_range", "mesh"),
         source=object_field("source"),
-        path=object_field("path"),
         group=object_field("group"),
         target_extent=object_field("target_extent"),
         seed=object_field("seed"),
         wildcards=job_wildcards,
+        files=stage_files,
     shell:
         "topgrasp preprocess --config {params.config:q} --rule preprocess"
-        " --wildcards {params.wildcards:q} --object {wildcards.object:q}"
-        " --source {params.source:q} --path={params.path:q} --group={params.group:q}"
-        " --target-extent {params.target_extent} --seed {params.seed} --out {output:q}"
-        " > {log:q} 2>&1"
+        " --wildcards {params.wildcards:q} {params.files} --object {wildcards.object:q}"
+        " --source {params.source:q} --group={params.group:q}"
+        " --target-extent {params.target_extent} --seed {params.seed} > {log:q} 2>&1"
 
 
 rule catalog:
     input:
-        expand("results/meshes/{object}", object=OBJECTS.index),
+        meshes=expand("results/meshes/{object}", object=OBJECTS.index),
     output:
-        "results/catalog.csv",
+        out="results/catalog.csv",
     log:
         "logs/catalog.log",
     conda:
         "../envs/topgrasp.yaml"
     params:
-        meta=expand("results/meshes/{object}/meta.json", object=OBJECTS.index),
+        files=stage_files,
     shell:
-        "topgrasp catalog --rule catalog --meta {params.meta:q} --out {output:q} > {log:q} 2>&1"
+        "topgrasp catalog --rule catalog {params.files} > {log:q} 2>&1"

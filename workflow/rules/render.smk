@@ -1,8 +1,8 @@
 rule render:
     input:
-        "results/meshes/{object}",
+        mesh="results/meshes/{object}",
     output:
-        "results/views/{object}.npz",
+        out="results/views/{object}.npz",
     log:
         "logs/render/{object}.log",
     benchmark:
@@ -13,7 +13,7 @@ rule render:
         config=stage_config("views", "camera", "noise"),
         seed=object_field("seed"),
         wildcards=job_wildcards,
+        files=stage_files,
     shell:
         "topgrasp render --config {params.config:q} --rule render"
-        " --wildcards {params.wildcards:q} --object-meta {input:q}/meta.json"
-        " --seed {params.seed} --mesh {input:q}/mesh.obj --out {output:q} > {log:q} 2>&1"
+        " --wildcards {params.wildcards:q} {params.files} --seed {params.seed} > {log:q} 2>&1"

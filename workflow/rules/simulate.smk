@@ -3,7 +3,7 @@ rule simulate:
         mesh="results/meshes/{object}",
         grasps="results/grasps/{object}.parquet",
     output:
-        "results/robustness/{object}.parquet",
+        out="results/robustness/{object}.parquet",
     log:
         "logs/simulate/{object}.log",
     benchmark:
@@ -14,8 +14,8 @@ rule simulate:
         config=stage_config("gripper", "simulation"),
         seed=object_field("seed"),
         wildcards=job_wildcards,
+        files=stage_files,
     shell:
         "topgrasp simulate --config {params.config:q} --rule simulate"
-        " --wildcards {params.wildcards:q} --object-meta {input.mesh:q}/meta.json"
-        " --object {wildcards.object:q} --seed {params.seed} --urdf {input.mesh:q}/object.urdf"
-        " --grasps {input.grasps:q} --out {output:q} > {log:q} 2>&1"
+        " --wildcards {params.wildcards:q} {params.files}"
+        " --object {wildcards.object:q} --seed {params.seed} > {log:q} 2>&1"

@@ -4,7 +4,7 @@ rule templates:
         views="results/views/{object}.npz",
         grasps="results/grasps/{object}.parquet",
     output:
-        templates="results/templates/{object}.npz",
+        out="results/templates/{object}.npz",
         index="results/templates/{object}.parquet",
         figure=report(
             "results/figures/templates_{object}.png",
@@ -21,9 +21,8 @@ rule templates:
     params:
         config=stage_config("templates"),
         wildcards=job_wildcards,
+        files=stage_files,
     shell:
         "topgrasp templates --config {params.config:q} --rule templates"
-        " --wildcards {params.wildcards:q} --object-meta {input.mesh:q}/meta.json"
-        " --object {wildcards.object:q} --views {input.views:q} --grasps {input.grasps:q}"
-        " --out {output.templates:q} --index {output.index:q} --figure {output.figure:q}"
+        " --wildcards {params.wildcards:q} {params.files} --object {wildcards.object:q}"
         " > {log:q} 2>&1"

@@ -22,11 +22,9 @@ rule train:
     params:
         config=lambda w: method_config(w.method),
         wildcards=job_wildcards,
+        files=stage_files,
     shell:
         "topgrasp train --config {params.config:q} --rule train"
-        " --wildcards {params.wildcards:q} --method {wildcards.method}"
+        " --wildcards {params.wildcards:q} {params.files} --method {wildcards.method}"
         " --group {wildcards.group} --standoff {wildcards.standoff} --seed {wildcards.seed}"
-        " --train-templates {input.train_templates:q} --train-index {input.train_index:q}"
-        " --test-templates {input.test_templates:q} --test-index {input.test_index:q}"
-        " --model {output.model:q} --metrics {output.metrics:q} --history {output.history:q}"
-        " --scores {output.scores:q} --threads {threads} > {log:q} 2>&1"
+        " --threads {threads} > {log:q} 2>&1"

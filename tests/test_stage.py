@@ -34,7 +34,8 @@ def jobs(tmp_path_factory):
                     module, args = cli.parse(argv)
             except SystemExit:
                 rule = argv[argv.index("--rule") + 1]
-                pytest.fail(f"rule {rule} and its stage disagree: {error.getvalue()}")
+                why = error.getvalue().splitlines()[-1]  # argparse's last line
+                pytest.fail(f"rule {rule} and its stage disagree: {why}")
             parsed.append((args.rule, module, args))
     return parsed
 

@@ -24,10 +24,6 @@ STAGE = Stage({"meshes": Input("each object's folder from preprocess (its meta.j
                "out": Output("catalog CSV", artifact=True)})
 
 
-def add_arguments(parser) -> None:
-    pass
-
-
 def run(args) -> Logged:
     table = build_catalog([f"{folder}/meta.json" for folder in args.meshes])
     io.write_csv(args.out, table)

@@ -6,7 +6,7 @@ sees it as a `stage.StageConfig`, which fails on a block the rule did not pass. 
 stage reads or writes arrives as a flag from its rule: the module declares its files once
 (`STAGE = stage.Stage({...})`, see topgrasp.stage), this builds their flags, and the rule's
 `stage_files` fills them from its named inputs and outputs. The module's
-`add_arguments(parser)` adds what is not a file (a seed, a group).
+`add_arguments(parser)`, if any, adds what is not a file (a seed, a group).
 
 This is the one place where jobs meet MLflow and rejected objects: the rule passes its name
 and wildcards (`--rule`, `--wildcards`), this opens the job's child run (live when the stage
@@ -25,8 +25,8 @@ from pathlib import Path
 
 from topgrasp.stage import StageConfig, add_files, artifacts
 
-# subcommand -> module in topgrasp; each module declares STAGE (or STEPS) and defines
-# add_arguments(parser) (add_arguments(parser, step) with STEPS) and run(args).
+# subcommand -> module in topgrasp; each module declares STAGE (or STEPS), defines run(args)
+# and, for what is not a file, add_arguments(parser) (add_arguments(parser, step) with STEPS).
 STAGES = {
     "preprocess": "preprocess",
     "catalog": "catalog",
@@ -73,7 +73,8 @@ def parse(argv: list[str]):
             module.add_arguments(step_parser, step)
     else:
         add_files(parser, module.STAGE.files)
-        module.add_arguments(parser)
+        if hasattr(module, "add_arguments"):  # a stage that takes more than files
+            module.add_arguments(parser)
     args = parser.parse_args(argv[1:])
     args.config = StageConfig(" ".join([argv[0], *filter(None, [getattr(args, "step", None)])]),
                               args.config)

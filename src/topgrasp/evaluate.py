@@ -295,10 +295,6 @@ STAGE = Stage(live=True, files={
 })
 
 
-def add_arguments(parser) -> None:
-    pass
-
-
 def summary_metrics(summary: pd.DataFrame, differences: pd.DataFrame) -> dict:
     """What the invocation's parent run shows: top-1 of every method and group with its
     interval, and OURS − best baseline; stand-off 1 under a `/standoff1` suffix."""

@@ -152,3 +152,10 @@ def test_execution_table_and_rank_agreement():
     assert agreement.loc["Small", "τ, mean p of the pick vs executed"] == "+1.00"
     assert tables.kendall_tau([1, 2, 3], [1, 2, 3]) == 1.0
     assert tables.kendall_tau([1, 2, 3], [2, 1, 3]) == pytest.approx(1 / 3)
+
+
+def test_every_random_stream_has_its_own_id():
+    from topgrasp import streams
+
+    ids = {name: value for name, value in vars(streams).items() if name.endswith("_STREAM")}
+    assert len(ids) == 5 and len(set(ids.values())) == len(ids) and 0 not in ids.values()

@@ -9,7 +9,7 @@ training) and, for each trained model of the job, its top-scoring grasp. That ha
 executed `execution.trials` times as the execute stage does, the perturbations drawn from
 SeedSequence([object seed, 4, view]): every model meets the same trials at the same view.
 The reference `random` executes a uniformly random candidate of the same cloud
-(SeedSequence([object seed, 5, view])).
+(SeedSequence([object seed, 5, view])); topgrasp.streams lists every stream.
 
 A view whose cloud gives no candidate counts as a failed pick (no trial, success 0)."""
 
@@ -24,9 +24,9 @@ from topgrasp.predict import candidates, choose
 from topgrasp.render import load_mesh, make_scene, mesh_normals, render_views
 from topgrasp.simulate import OUTCOMES, GraspSimulator
 from topgrasp.stage import Input, Output, Stage
+from topgrasp.streams import RANDOM_STREAM, TRIAL_STREAM, VIEWPOINT_STREAM
 from topgrasp.tracking import Logged
 
-VIEWPOINT_STREAM, TRIAL_STREAM, RANDOM_STREAM = 3, 4, 5
 COLUMNS = ["method", "group", "standoff", "seed", "set", "object", "view", "hypotheses",
            "score", "tau", "predicted", "pos_x", "pos_y", "pos_z", "quat_x", "quat_y",
            "quat_z", "quat_w", "trials", *OUTCOMES, "success_rate"]

@@ -11,7 +11,8 @@ Every execution trial is a fresh, perturbed one (position, orientation and frict
 in simulate). The draws come from SeedSequence([object seed, EXECUTION_STREAM, grasp id]),
 never from the labels' stream (the object seed alone): so the same grasp meets the same
 trials whichever method picks it, and differences between methods are paired (common random
-numbers). Success rate of a pick = successes / trials; an invalid trial is not a success."""
+numbers; topgrasp.streams lists every stream). Success rate of a pick = successes / trials;
+an invalid trial is not a success."""
 
 from pathlib import Path
 
@@ -22,10 +23,9 @@ from topgrasp import io
 from topgrasp.evaluate import score_file_sets
 from topgrasp.simulate import OUTCOMES, GraspSimulator, perturb_pose, perturbations
 from topgrasp.stage import Input, Output, Stage
+from topgrasp.streams import EXECUTION_STREAM, RANDOM_PICK_STREAM
 from topgrasp.tracking import Logged
 
-EXECUTION_STREAM = 1  # the trials' draws: SeedSequence([object seed, 1, grasp id])
-RANDOM_PICK_STREAM = 2  # the random reference's pick: SeedSequence([object seed, 2, view])
 REFERENCES = ("oracle", "random")
 PICK_COLUMNS = ["set", "object", "grasp_id", "predicted"]
 COLUMNS = ["method", "group", "standoff", "seed", "set", "object", "grasp_id", "predicted",

@@ -84,6 +84,10 @@ def statistics(table: pd.DataFrame, group: str, split: str, objects: int) -> dic
     }
 
 
+# The (group, split) parts of the training input, in the order the sets rule names them.
+PARTS = [(group, split) for group in GROUPS for split in SPLITS]
+
+
 STEPS = {
     "binarize": Stage(help="labels with y from p", files={
         "robustness": Input("robustness parquet of each object, in the order of --objects",
@@ -101,7 +105,7 @@ STEPS = {
                            many=True),
         "labels": Input("binarized labels"),
         "split": Input("results/dataset/split.csv"),
-        "arrays": Output("template arrays (.npy), one per (group, split) in the order of PARTS",
+        "arrays": Output(f"template arrays (.npy), one per (group, split) in {PARTS}",
                          many=True),
         "indexes": Output("their indexes (Parquet), in the same order", many=True),
         "stats": Output("statistics CSV", artifact=True),
@@ -112,10 +116,6 @@ STEPS = {
 def add_arguments(parser, step: str) -> None:
     if step in ("binarize", "sets"):
         parser.add_argument("--objects", nargs="+", required=True, help="object names")
-
-
-# The (group, split) parts of the training input, in the order the sets rule names them.
-PARTS = [(group, split) for group in GROUPS for split in SPLITS]
 
 
 def run(args) -> Logged:

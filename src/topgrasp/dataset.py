@@ -100,11 +100,11 @@ STEPS = {
         "out": Output("split CSV"),
     }),
     "sets": Stage(help="hypothesis sets, arrays and statistics", live=True, files={
+        "labels": Input("binarized labels"),
+        "split": Input("results/dataset/split.csv"),
         "index": Input("templates index of each object, in the order of --objects", many=True),
         "templates": Input("templates npz of each object, in the order of --objects",
                            many=True),
-        "labels": Input("binarized labels"),
-        "split": Input("results/dataset/split.csv"),
         "arrays": Output(f"template arrays (.npy), one per (group, split) in {PARTS}",
                          many=True),
         "indexes": Output("their indexes (Parquet), in the same order", many=True),

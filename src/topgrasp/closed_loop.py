@@ -9,7 +9,7 @@ training) and, for each trained model of the job, its top-scoring grasp. That ha
 executed `execution.trials` times as the execute stage does, the perturbations drawn from
 SeedSequence([object seed, 4, view]): every model meets the same trials at the same view.
 The reference `random` executes a uniformly random candidate of the same cloud
-(SeedSequence([object seed, 5, view])).
+(SeedSequence([object seed, 5, view])); topgrasp.streams lists every stream.
 
 A view whose cloud gives no candidate counts as a failed pick (no trial, success 0)."""
 
@@ -24,23 +24,28 @@ from topgrasp.grasps import POSE_COLUMNS, Grasp
 from topgrasp.predict import candidates, choose
 from topgrasp.render import load_mesh, make_scene, mesh_normals, render_views
 from topgrasp.simulate import OUTCOMES, GraspSimulator, Outcome
+from topgrasp.stage import Input, Output, Stage
+from topgrasp.streams import RANDOM_STREAM, TRIAL_STREAM, VIEWPOINT_STREAM
 from topgrasp.tracking import Logged
 
-VIEWPOINT_STREAM, TRIAL_STREAM, RANDOM_STREAM = 3, 4, 5
 COLUMNS = ["method", "group", "standoff", "seed", "set", "object", "view", "hypotheses",
            "score", "tau", "predicted", *POSE_COLUMNS, "trials", *OUTCOMES, "success_rate"]
+
+
+STAGE = Stage({
+    "split": Input("results/dataset/split.csv"),
+    "models": Input("the job's model files", many=True),
+    "meshes": Input("the mesh folders (results/meshes/{object}) of the group's objects",
+                    many=True, optional=True),
+    "out": Output("closed-loop parquet"),
+})
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("--group", required=True)
     parser.add_argument("--standoff", type=int, choices=(0, 1), required=True)
     parser.add_argument("--seed", type=int, required=True, help="the training seed")
-    parser.add_argument("--split", required=True, help="results/dataset/split.csv")
-    parser.add_argument("--models", nargs="+", required=True, help="the job's model files")
-    parser.add_argument("--meshes", nargs="*", default=[],
-                        help="the mesh folders (results/meshes/{object}) of the group's objects")
     parser.add_argument("--seeds", type=int, nargs="*", default=[], help="their own seeds")
-    parser.add_argument("--out", required=True, help="closed-loop parquet to write")
 
 
 def unseen_viewpoints(count: int, radius: float, rng: np.random.Generator) -> np.ndarray:

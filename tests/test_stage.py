@@ -8,7 +8,8 @@ import json
 import shlex
 
 import pytest
-from helpers import snakemake, write_box, write_config
+import yaml
+from helpers import ROOT, snakemake, write_box, write_config
 
 from topgrasp import cli
 from topgrasp.stage import MissingConfigBlock, artifacts
@@ -16,12 +17,14 @@ from topgrasp.stage import MissingConfigBlock, artifacts
 
 @pytest.fixture(scope="module")
 def jobs(tmp_path_factory):
-    """(rule, stage module, parsed args) of every job of a dry run: the smoke config and a
-    user mesh folder, so that preprocess also gets a mesh file (--path)."""
+    """(rule, stage module, parsed args) of every job of a dry run: the smoke config, both
+    stand-offs, and a user mesh folder, so that preprocess also gets a mesh file (--path)."""
     tmp = tmp_path_factory.mktemp("dag")
     (tmp / "meshes").mkdir()
     write_box(tmp / "meshes" / "brick.obj", [0.05, 0.1, 0.04])
-    config = write_config(tmp / "config.yaml", mesh_dir=str(tmp / "meshes"))
+    training = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())["training"]
+    config = write_config(tmp / "config.yaml", mesh_dir=str(tmp / "meshes"),
+                          training={**training, "standoffs": [0, 1]})
     out = snakemake(tmp / "run", "-n", "--printshellcmds", configfile=config).stdout
     parsed = []
     for line in out.splitlines():

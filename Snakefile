@@ -2,7 +2,9 @@
 # Thin by design: the config, its validation, the rule files and the final target.
 import os
 
-from snakemake.utils import min_version, validate
+from snakemake.utils import min_version
+
+from topgrasp.config import validate
 
 min_version("9.0")
 
@@ -11,7 +13,8 @@ min_version("9.0")
 configfile: os.path.join(workflow.basedir, "config", "config.yaml")
 
 
-validate(config, os.path.join(workflow.basedir, "workflow", "schemas", "config.schema.yaml"))
+# The schema, workflow/schemas/config.schema.yaml, with the methods' own blocks merged in.
+validate(config)
 
 
 report: "workflow/report/workflow.rst"

@@ -1,11 +1,14 @@
-"""The pipeline's configuration outside Snakemake: the same schema, the same defaults.
+"""The pipeline's configuration: one schema, the same defaults inside and outside Snakemake.
 
-workflow/schemas/config.schema.yaml is the one place where keys and defaults are written;
-Snakemake validates config/*.yaml against it, and this module does the same for tests,
-benchmarks and the command line, so no stage keeps defaults of its own."""
+Keys and defaults are written in two places only: workflow/schemas/config.schema.yaml, and
+a method's own block (`Method.settings`, topgrasp.methods), which `schema()` merges in as
+`training.<method name>` so that a plug-in method can have settings. The Snakefile validates
+its config with `validate`, and so does this module for tests, benchmarks and the command
+line, so no stage keeps defaults of its own."""
 
 import copy
 import json
+import tempfile
 from pathlib import Path
 
 import yaml
@@ -14,12 +17,47 @@ SCHEMA_PATH = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "co
 DEFAULT_CONFIG = SCHEMA_PATH.parents[2] / "config" / "config.yaml"  # the Snakefile's configfile
 
 
+def schema() -> dict:
+    """The config schema: config.schema.yaml with every installed method's `settings` as
+    `training.<method name>`. Raises MethodError for a method whose block would replace a
+    key of the schema or is not a valid JSON schema."""
+    from jsonschema import Draft202012Validator, SchemaError
+
+    from topgrasp import methods
+
+    merged = yaml.safe_load(SCHEMA_PATH.read_text())
+    training = merged["properties"]["training"]["properties"]
+    for method in methods.registry().values():
+        if method.settings is None:
+            continue
+        if method.name in training:
+            raise methods.MethodError(f"method {method.name!r} declares settings, but "
+                                      f"training.{method.name} is already a config key")
+        block = method.settings_schema()
+        try:
+            Draft202012Validator.check_schema(block)
+        except SchemaError as error:
+            raise methods.MethodError(f"method {method.name!r}: its settings are not a JSON "
+                                      f"schema: {error.message}") from None
+        training[method.name] = block
+    return merged
+
+
+def validate(config: dict) -> None:
+    """Validates `config` against `schema()` and fills in its defaults, in place, with the
+    validator Snakemake itself uses (snakemake.utils.validate, which reads a file)."""
+    from snakemake.utils import validate as snakemake_validate
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "config.schema.json"
+        path.write_text(json.dumps(schema()))
+        snakemake_validate(config, str(path))
+
+
 def load_config(overrides: dict | None = None) -> dict:
     """The full config: `overrides` merged over nothing, validated, defaults filled in."""
-    from snakemake.utils import validate  # the validator Snakemake itself uses
-
     config = copy.deepcopy(overrides or {})
-    validate(config, str(SCHEMA_PATH))
+    validate(config)
     return config
 
 
@@ -38,7 +76,7 @@ def load_config_file(path, overrides: dict | None = None) -> dict:
 
 def schema_keys(node: dict | None = None, prefix: str = ""):
     """(dotted key, schema node) for every key of the schema, sections before their keys."""
-    node = node if node is not None else yaml.safe_load(SCHEMA_PATH.read_text())
+    node = node if node is not None else schema()
     for name, child in node.get("properties", {}).items():
         key = f"{prefix}{name}"
         yield key, child
@@ -55,13 +93,13 @@ def _kind(node: dict) -> str:
 def reference_markdown() -> str:
     """docs/configuration.md: every key with its type, default and description."""
     lines = ["# Configuration reference", "",
-             "Generated from `workflow/schemas/config.schema.yaml` by",
-             "`python -m topgrasp.config --markdown > docs/configuration.md` (a test keeps it",
-             "in step). Every key has a default; a config file sets only what differs, e.g.",
-             "`config/smoke.yaml`. Unknown keys and out-of-range values stop Snakemake before",
-             "any job runs.", ""]
+             "Generated from `workflow/schemas/config.schema.yaml` and the installed methods'",
+             "own settings by `python -m topgrasp.config --markdown > docs/configuration.md`",
+             "(a test keeps it in step). Every key has a default; a config file sets only what",
+             "differs, e.g. `config/smoke.yaml`. Unknown keys and out-of-range values stop",
+             "Snakemake before any job runs.", ""]
     for key, node in schema_keys():
-        description = " ".join(node["description"].split())
+        description = " ".join(node.get("description", "").split())
         if node.get("type") == "object":
             lines += ["", f"## `{key}`" if "." not in key else f"### `{key}`", "",
                       description, "", "| key | type | default | meaning |",

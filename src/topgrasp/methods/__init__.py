@@ -2,8 +2,9 @@
 
 A `Method` says everything the pipeline needs of it: its name (the `{method}` wildcard and
 file names), its row label in the tables, the blocks of `config["training"]` it reads (its
-jobs rerun exactly when one of them changes), `fit`, and its `ModelKind`: how its models are
-stored in a model file, scored, and logged to MLflow. The Snakefile's wildcards, the train
+jobs rerun exactly when one of them changes), `fit`, its `ModelKind`: how its models are
+stored in a model file, scored, and logged to MLflow, and optionally `settings`: a config
+block of its own, `training.<name>`, which topgrasp.config merges into the schema. The Snakefile's wildcards, the train
 jobs, the tables, model files, `topgrasp predict` and MLflow's model logging all read this
 registry; nothing else names a method.
 
@@ -48,7 +49,15 @@ class Method:
     metrics)` takes the live training curve; history maps names to per-step lists
     (written to results/metrics/...npz). `natural_threshold`: the cut its score has without
     cross-validation (a classifier's probability 0.5), or None; only the protocols table
-    uses it (docs/learning.md), every result's τ comes from cross-validation."""
+    uses it (docs/learning.md), every result's τ comes from cross-validation.
+
+    `settings`: the method's own block `training.<name>` as a JSON-schema fragment, its
+    "description" and "properties" (each key with its type, default and description), e.g.
+    `{"description": "...", "properties": {"channel": {"type": "integer", "default": 0,
+    "description": "..."}}}`. It is an object (unknown keys are errors, default {}) unless the
+    fragment says otherwise, and it joins `config`, so `fit` gets it and its jobs rerun when
+    it changes. The built-in methods have none: their blocks, some shared (cnn, ranking),
+    are written in workflow/schemas/config.schema.yaml."""
 
     name: str
     label: str
@@ -56,6 +65,15 @@ class Method:
     fit: Callable
     kind: ModelKind
     natural_threshold: float | None = None
+    settings: dict | None = None
+
+    def __post_init__(self):
+        if self.settings is not None and self.name not in self.config:
+            object.__setattr__(self, "config", (*self.config, self.name))
+
+    def settings_schema(self) -> dict:
+        """The schema node of `training.<name>` (settings must not be None)."""
+        return {"type": "object", "additionalProperties": False, "default": {}, **self.settings}
 
 
 class MethodError(ValueError):

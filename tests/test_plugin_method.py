@@ -1,43 +1,63 @@
 """A method added from outside the project: a module in a folder of its own, declared by the
 entry point a package would declare (`[project.entry-points."topgrasp.methods"]`, here as
 the dist-info folder that `pip install` leaves), flows through the real DAG, MLflow included,
-to the tables and to `topgrasp predict`, with no file of the project edited."""
+to the tables and to `topgrasp predict`, with no file of the project edited; its own config
+block (`Method.settings`) joins the schema."""
 
+import dataclasses
 import json
 import os
 import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pandas as pd
 import pytest
 from helpers import snakemake, write_config
+from snakemake.exceptions import WorkflowError
+
+from topgrasp import methods, tuning
+from topgrasp.config import load_config, schema
 
 BRIGHTEST = '''
-"""`brightest`: a template's score is its mean surface height, no training at all."""
+"""`brightest`: a template's score is the mean of one of its channels, no training at all.
+Its own config block, `training.brightest`, says which channel."""
+import json
+
 import numpy as np
 
 from topgrasp.methods import Method, ModelKind
 
 
 class Brightest:
+    def __init__(self, channel):
+        self.channel = channel
+
     def score(self, x):
-        return np.asarray(x, dtype=np.float32)[:, 0].mean(axis=(1, 2))
+        return np.asarray(x, dtype=np.float32)[:, self.channel].mean(axis=(1, 2))
 
 
 def fit(data, training, seed, device, log=None):
-    return Brightest(), {}
+    return Brightest(training["brightest"]["channel"]), {}
 
 
 def log(model, example):
     import mlflow
 
-    mlflow.log_dict({"rule": "mean surface height"}, "brightest.json")
+    mlflow.log_dict({"rule": "mean of a template channel", "channel": model.channel},
+                    "brightest.json")
 
 
-KIND = ModelKind("brightest", save=lambda model: b"{}", load=lambda payload, info: Brightest(),
+KIND = ModelKind("brightest", save=lambda model: json.dumps({"channel": model.channel}).encode(),
+                 load=lambda payload, info: Brightest(**json.loads(payload)),
                  score=lambda model, x, device: model.score(x), log=log)
-METHOD = Method(name="brightest", label="Brightest", config=(), fit=fit, kind=KIND)
+SETTINGS = {"description": "The brightest-channel rule.",
+            "properties": {"channel": {"type": "integer", "enum": [0, 1, 2], "default": 0,
+                                       "description": "The template channel whose mean is "
+                                                      "the score (0: surface)."}}}
+METHOD = Method(name="brightest", label="Brightest", config=(), fit=fit, kind=KIND,
+                settings=SETTINGS)
 '''
 
 
@@ -53,6 +73,43 @@ def plugin(tmp_path_factory):
     return folder
 
 
+@pytest.fixture
+def installed(plugin, monkeypatch):
+    """The plug-in installed in this process (on sys.path, the registry read again): its
+    Method."""
+    monkeypatch.syspath_prepend(str(plugin))
+    methods.registry.cache_clear()
+    yield methods.get("brightest")
+    monkeypatch.undo()
+    methods.registry.cache_clear()
+    sys.modules.pop("brightest_method", None)
+
+
+def test_a_plugin_methods_own_config_block_is_validated_and_reaches_its_fit(installed):
+    assert installed.config == ("brightest",)  # its block is one of the blocks it reads
+    assert "brightest" in schema()["properties"]["training"]["properties"]
+    assert load_config()["training"]["brightest"] == {"channel": 0}  # the default
+    training = load_config({"training": {"brightest": {"channel": 2}}})["training"]
+    # common.smk's method_config: the method's blocks of the training block, its own among
+    # them; so do model files (train.model_info) and tuning grids.
+    assert {key: training[key] for key in installed.config} == {"brightest": {"channel": 2}}
+    assert len(tuning.candidates(installed, {"brightest": {"channel": [0, 1]}})) == 2
+    model, _ = installed.fit(None, training, 0, "cpu")
+    x = np.random.default_rng(0).random((4, 3, 5, 5))
+    np.testing.assert_allclose(installed.kind.score(model, x, "cpu"), x[:, 2].mean(axis=(1, 2)))
+    for wrong, key in (({"channel": "red"}, "channel"), ({"colour": 1}, "colour")):
+        with pytest.raises(WorkflowError, match=key):
+            load_config({"training": {"brightest": wrong}})
+
+
+def test_a_method_whose_block_would_replace_a_config_key_is_refused(monkeypatch):
+    clash = dataclasses.replace(methods.get("forest"), name="classifier",
+                                settings={"description": "?", "properties": {}})
+    monkeypatch.setattr(methods, "registry", lambda: {"classifier": clash})
+    with pytest.raises(methods.MethodError, match=r"method 'classifier'.*training\.classifier"):
+        schema()
+
+
 @pytest.mark.slow
 def test_a_plugin_method_goes_through_the_dag_to_the_tables(smoke_runs, plugin, tmp_path,
                                                             monkeypatch):
@@ -64,7 +121,7 @@ def test_a_plugin_method_goes_through_the_dag_to_the_tables(smoke_runs, plugin, 
                                                       os.environ.get("PYTHONPATH", "")]))
     config = write_config(tmp_path / "config.yaml",
                           training={**_smoke_training(), "methods": ["ranking", "brightest"],
-                                    "standoffs": [0]})
+                                    "standoffs": [0], "brightest": {"channel": 1}})
     result = snakemake(workdir, "-j2", "all", configfile=config)
     assert "rule preprocess" not in result.stdout  # the data were kept
     results = workdir / "results"

@@ -4,9 +4,9 @@ A `Method` says everything the pipeline needs of it: its name (the `{method}` wi
 file names), its row label in the tables, the blocks of `config["training"]` it reads (its
 jobs rerun exactly when one of them changes), `fit`, its `ModelKind`: how its models are
 stored in a model file, scored, and logged to MLflow, and optionally `settings`: a config
-block of its own, `training.<name>`, which topgrasp.config merges into the schema. The Snakefile's wildcards, the train
-jobs, the tables, model files, `topgrasp predict` and MLflow's model logging all read this
-registry; nothing else names a method.
+block of its own, `training.<name>`, which topgrasp.config merges into the schema. The
+Snakefile's wildcards, the train jobs, the tables, model files, `topgrasp predict` and
+MLflow's model logging all read this registry; nothing else names a method.
 
 Methods come from the modules in BUILTIN and from any installed package that declares an
 entry point in the group `topgrasp.methods` (in its pyproject.toml:

@@ -271,7 +271,7 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: The training methods (docs/learning.md), Table 5's three among them.
+    description: "The training methods (docs/learning.md), Table 5's three among them. A method with settings of its own (`Method.settings`, e.g. a plug-in's) adds the block `training.<its name>`."
     properties:
       methods:
         type: [array, "null"]

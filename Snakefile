@@ -47,8 +47,9 @@ include: "workflow/rules/report.smk"
 
 onstart:
     import sys
-    from topgrasp import tracking
+    from topgrasp import summary, tracking
 
+    summary.mark_start(workflow.configfiles, workflow.overwrite_configfiles, workflow.basedir)
     tracking.start_invocation(config, " ".join(sys.argv))
 
 

@@ -159,7 +159,7 @@ def test_smoke_run_writes_table5_metrics_and_figures(smoke_runs):
                  "methods_table.csv", "methods_table.md", "execution.csv",
                  "execution_table.csv", "execution_table.md", "execution_intervals.png",
                  "closed_loop.csv", "closed_loop_table.csv", "closed_loop_table.md",
-                 "protocols.csv", "protocols.md"):
+                 "protocols.csv", "protocols.md", "summary.md"):
         assert (results / name).stat().st_size > 0, name
     wide = pd.read_csv(results / "methods_table.csv", index_col=0)
     assert list(wide.index) == [m.label for m in methods.registry().values()] + [
@@ -170,6 +170,31 @@ def test_smoke_run_writes_table5_metrics_and_figures(smoke_runs):
     assert list(table.columns) == ["Bottles", "Small", "Medium", "Large"]
     assert table.loc["data ratio"].ne("n/a").all()  # every group has test objects
     assert table.loc["OURS"].str.fullmatch(r"\d\.\d\d \[\d\.\d\d, \d\.\d\d\]|n/a").all()
+
+
+def markdown_rows(text: str) -> list[list[str]]:
+    """The cells of every row of every Markdown table in `text`, bold marks dropped."""
+    return [[cell.strip().strip("*") for cell in line.strip().strip("|").split("|")]
+            for line in text.splitlines() if line.startswith("|") and "---" not in line]
+
+
+@pytest.mark.slow
+def test_summary_page_holds_the_numbers_of_the_csv_tables(smoke_runs):
+    results = smoke_runs[0] / "results"
+    page = (results / "summary.md").read_text()
+    header = dict(row for row in markdown_rows(page) if len(row) == 2)
+    assert {"config", "commit", "date", "wall time", "jobs", "machine"} <= set(header)
+    assert "config/smoke.yaml" in header["config"] and "cores" in header["machine"]
+    rows = markdown_rows(page)
+    for name in ("table5", "methods_table", "metrics_table", "protocols", "execution_table",
+                 "closed_loop_table"):
+        table = pd.read_csv(results / f"{name}.csv", dtype=str, keep_default_na=False)
+        if name.endswith("loop_table") or name == "execution_table":
+            # One CSV for every stand-off; the page has a table for each.
+            table = table.drop(columns=["stand-off"])
+        assert len(table) > 0
+        for row in table.itertuples(index=False):
+            assert list(row) in rows, (name, list(row))
 
 
 @pytest.mark.slow

@@ -22,6 +22,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from topgrasp import io  # noqa: E402
+from topgrasp import summary as page  # noqa: E402
 from topgrasp.sources import GROUPS  # noqa: E402
 from topgrasp.stage import Input, Output, Stage  # noqa: E402
 from topgrasp.tables import (  # noqa: E402
@@ -40,7 +41,7 @@ from topgrasp.tables import (  # noqa: E402
     table5,
     trained_methods,
 )
-from topgrasp.tracking import Logged  # noqa: E402
+from topgrasp.tracking import Logged, git_commit  # noqa: E402
 
 
 def draw_table(frame: pd.DataFrame, title: str, path: Path) -> None:
@@ -151,12 +152,16 @@ STAGE = Stage(live=True, files={
     "closed_loop_table_csv": Output("their success rate per method and group, per stand-off "
                                     "(CSV)", artifact=True),
     "closed_loop_table_md": Output("the same as Markdown", artifact=True),
+    "summary_md": Output("every table above on one page, headed by the run's config, commit, "
+                         "time and machine (Markdown)", artifact=True),
 })
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("--standoffs", type=int, nargs="+", required=True,
                         help="the trained stand-offs, one Table 5 each")
+    parser.add_argument("--config-hash", default="n/a",
+                        help="the hash of the run's whole config, for the summary's header")
 
 
 def run(args) -> Logged:
@@ -198,10 +203,23 @@ def run(args) -> Logged:
                               args.closed_loop_table_csv, args.closed_loop_table_md,
                               "the closed loop's grasp (unseen views, topgrasp predict)",
                               summary)
+    write_summary(args)
     rates = {f"{prefix}/{r.method}/{r.group}/standoff{r.standoff}": r.value
              for prefix, rows in (("executed", execution), ("closed_loop", closed))
              for r in rows.itertuples() if r.metric == "success_rate"}
     return Logged(parent_metrics=rates)
+
+
+def write_summary(args) -> None:
+    """results/summary.md from the Markdown tables just written (topgrasp.summary); the
+    jobs' cost from the benchmark files beside it (results/benchmarks)."""
+    benchmarks = Path(args.summary_md).parent / "benchmarks"
+    rows = page.header(args.config_hash, git_commit(), benchmarks)
+    page.write(args.summary_md, rows, {
+        "Table 5": args.table5_md, "Every method": [args.methods_md],
+        "Metrics": [args.metrics_md], "Threshold protocols": [args.protocols_md],
+        "The executed pick": [args.execution_table_md],
+        "The closed loop": [args.closed_loop_table_md]})
 
 
 def report_execution(args, summary: pd.DataFrame) -> pd.DataFrame:

@@ -10,6 +10,7 @@ from topgrasp import methods
 from topgrasp.dataset import SPLITS
 from topgrasp.train import DATA_SETTINGS
 from topgrasp.sources import GROUPS, ConfigError, list_objects
+from topgrasp.tracking import config_hash
 
 # Jobs call `topgrasp`: find the one installed beside this Snakemake's Python even when its
 # environment is not activated (e.g. `.venv/bin/snakemake`). A --use-conda env still goes first.

@@ -54,6 +54,7 @@ rule report:
             category="Execution",
         ),
         closed_loop_table_md="results/closed_loop_table.md",
+        summary_md="results/summary.md",
     log:
         "logs/report.log",
     conda:
@@ -62,6 +63,8 @@ rule report:
         config=stage_config("evaluation"),
         files=stage_files,
         standoffs=config["training"]["standoffs"],
+        # The whole config's, as the MLflow parent run's tag: the summary says what made it.
+        config_hash=config_hash(config),
     shell:
         "topgrasp report --config {params.config:q} --rule report {params.files}"
-        " --standoffs {params.standoffs} > {log:q} 2>&1"
+        " --standoffs {params.standoffs} --config-hash {params.config_hash} > {log:q} 2>&1"

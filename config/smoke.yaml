@@ -22,3 +22,7 @@ execution:
   trials: 3
 closed_loop:
   views: 2
+# The models are not exported to MLflow (most of a tiny training job's time); the user-mesh
+# run of tests/test_user_meshes.py exports them and checks each is logged in its run.
+mlflow:
+  log_models: false

@@ -19,7 +19,8 @@ with tracking.job_run("train", {"seed": sys.argv[1]}, {"lr": 0.1}) as run:
 """
 
 
-ENV = ("MLFLOW_TRACKING_URI", "MLFLOW_EXPERIMENT_ID", tracking.PARENT_ENV, tracking.SPOOL_ENV)
+ENV = ("MLFLOW_TRACKING_URI", "MLFLOW_EXPERIMENT_ID", tracking.PARENT_ENV, tracking.SPOOL_ENV,
+       tracking.LOG_MODELS_ENV)
 
 
 @pytest.fixture

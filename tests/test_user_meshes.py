@@ -2,6 +2,9 @@
 pipeline runs on the good meshes, each bad one is rejected or repaired with a reason, and the
 good meshes' outputs are the same bytes as in a run without the bad ones."""
 
+import re
+from collections import Counter
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -45,7 +48,7 @@ def run_on(tmp_path_factory, meshes: dict, *targets):
     # runs test every method.
     training = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())["training"]
     config = write_config(workdir / "config.yaml", training={
-        **training, "methods": ["ranking"], "standoffs": [0, 1]})
+        **training, "methods": ["ranking"], "standoffs": [0, 1]}, mlflow={"log_models": True})
     snakemake(workdir, "-j2", *targets, "--config", f"mesh_dir={folder}", configfile=config)
     assert not list(workdir.rglob("PWNED")) and not list(folder.parent.rglob("PWNED"))
     return workdir / "results"
@@ -69,6 +72,27 @@ def test_good_meshes_go_through_every_stage(user_run):
         assert len(labels) > 0 and labels["trials"].gt(0).all()
         assert len(pd.read_parquet(user_run / "templates" / f"{name}.parquet")) > 0
     assert (user_run / "table5.md").exists()
+
+
+@pytest.mark.slow
+def test_each_trained_model_is_logged_in_its_training_run(user_run):
+    from mlflow.entities import LoggedModelStatus
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(f"sqlite:///{user_run / 'mlflow.db'}")
+    experiment = client.get_experiment_by_name("topgrasp").experiment_id
+    runs = {r.info.run_name: r.info.run_id
+            for r in client.search_runs([experiment], max_results=5000)}
+    logged = Counter(m.source_run_id for m in client.search_logged_models([experiment])
+                     if m.status == LoggedModelStatus.READY)
+    # A job without training data writes an empty model file and logs no model.
+    trained = [p for p in (user_run / "models").glob("*/*.model") if p.stat().st_size > 0]
+    assert len(trained) >= 2
+    for path in trained:
+        group, standoff, seed = re.fullmatch(r"(\w+)_standoff(\d)_seed(\d+)", path.stem).groups()
+        run = runs[f"train/{path.parent.name}/{group}/{standoff}/{seed}"]
+        assert logged[run] == 1, path.name
+    assert sum(logged.values()) == len(trained)
 
 
 @pytest.mark.slow
@@ -114,8 +138,11 @@ def test_fixable_meshes_are_repaired_and_say_how(user_run):
 
 @pytest.mark.slow
 def test_bad_meshes_change_nothing_for_the_good_ones(user_run, tmp_path_factory):
-    names = [name.split(".")[0] for name in GOOD]
+    # One good mesh alone is enough: ring is the 8th of the folder's 10 files, so an object's
+    # data depending on its place among the others would show.
+    alone_meshes = {"ring.ply": GOOD["ring.ply"]}
+    names = [name.split(".")[0] for name in alone_meshes]
     targets = [path.format(name) for name in names for path in GOOD_OUTPUTS]
-    alone = run_on(tmp_path_factory, GOOD, *(f"results/{target}" for target in targets))
+    alone = run_on(tmp_path_factory, alone_meshes, *(f"results/{target}" for target in targets))
     for target in [*targets, *(f"meshes/{name}/mesh.obj" for name in names)]:
         assert (alone / target).read_bytes() == (user_run / target).read_bytes(), target

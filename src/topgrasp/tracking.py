@@ -2,9 +2,10 @@
 
 The Snakefile's `onstart` creates the store, the experiment and the parent run once, in the
 single Snakemake process, and exports them to the jobs through environment variables:
-MLFLOW_TRACKING_URI, MLFLOW_EXPERIMENT_ID and TOPGRASP_PARENT_RUN. A job then opens its child
-run with `job_run(...)`. Without those variables (a stage run by hand, a unit test) nothing
-is logged. SQLite allows one writer at a time; "database is locked" is retried, never shown.
+MLFLOW_TRACKING_URI, MLFLOW_EXPERIMENT_ID, TOPGRASP_PARENT_RUN (and TOPGRASP_LOG_MODELS, the
+setting mlflow.log_models). A job then opens its child run with `job_run(...)`. Without
+those variables (a stage run by hand, a unit test) nothing is logged. SQLite allows one
+writer at a time; "database is locked" is retried, never shown.
 
 The short per-object data jobs defer theirs (`job_run(..., deferred=True)`): importing mlflow
 and opening the store would cost each of them seconds, so they write their run as a small
@@ -26,6 +27,7 @@ from pathlib import Path
 
 PARENT_ENV = "TOPGRASP_PARENT_RUN"
 SPOOL_ENV = "TOPGRASP_RUN_SPOOL"
+LOG_MODELS_ENV = "TOPGRASP_LOG_MODELS"  # "0": mlflow.log_models is off
 
 
 @dataclass
@@ -60,7 +62,7 @@ def log(run, logged: Logged) -> None:
         run.metrics(numbers(logged.metrics))
     for path in logged.artifacts:
         run.artifact(path)
-    if logged.model is not None:
+    if logged.model is not None and os.environ.get(LOG_MODELS_ENV) != "0":
         log_model(run, *logged.model)
     if logged.parent_metrics:
         with invocation_run() as parent:
@@ -138,7 +140,8 @@ def start_invocation(config: dict, command: str) -> str:
     spool = Path("results", ".mlflow_spool").resolve()
     flush_spool(client, spool)
     os.environ.update({"MLFLOW_TRACKING_URI": uri, "MLFLOW_EXPERIMENT_ID": experiment_id,
-                       PARENT_ENV: run.info.run_id, SPOOL_ENV: str(spool)})
+                       PARENT_ENV: run.info.run_id, SPOOL_ENV: str(spool),
+                       LOG_MODELS_ENV: "1" if settings["log_models"] else "0"})
     return run.info.run_id
 
 

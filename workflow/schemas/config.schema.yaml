@@ -239,6 +239,8 @@ properties:
       experiment: {type: string, minLength: 1, default: topgrasp, description: Experiment name.}
       artifact_root: {type: string, default: results/mlruns,
                       description: Where a new experiment stores its artifacts.}
+      log_models: {type: boolean, default: true,
+                   description: "Log each trained model into its training job's run (MLflow's model flavours, the CNN as a pt2 export). false keeps every run's params, metrics, curves and artifacts and skips the export, a large part of a small training job's time; it reruns nothing."}
   execution:
     type: object
     additionalProperties: false

@@ -8,6 +8,20 @@ from helpers import snakemake
 
 from topgrasp.config import load_config
 
+# Tests that share a run (a fixture that runs the DAG) go to one pytest-xdist worker, which
+# makes the run once: fixture -> group. Every other test goes to whichever worker is free, so
+# unit tests use the second core while a run's serial phases leave it idle.
+SHARED_RUNS = {"smoke_runs": "smoke", "user_run": "user-meshes"}
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        groups = {SHARED_RUNS[name] for name in item.fixturenames if name in SHARED_RUNS}
+        if len(groups) > 1:
+            raise pytest.UsageError(f"{item.nodeid} uses the runs of two groups: {groups}")
+        if groups:
+            item.add_marker(pytest.mark.xdist_group(groups.pop()))
+
 
 @pytest.fixture
 def config():

@@ -19,7 +19,7 @@ def test_every_key_has_a_description_and_a_default():
         unknown = set(node) - {"type", "default", "description", "minimum", "maximum",
                                "exclusiveMinimum", "exclusiveMaximum", "properties",
                                "additionalProperties", "items", "minItems", "maxItems",
-                               "enum", "minLength", "$ref"}
+                               "enum", "minLength", "pattern", "$ref"}
         assert not unknown, f"{key}: {unknown} (a comma in an unquoted description?)"
 
 

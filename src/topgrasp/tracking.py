@@ -97,8 +97,14 @@ def default_uri(results_dir: str = "results") -> str:
     return f"sqlite:///{Path(results_dir, 'mlflow.db').resolve()}"
 
 
+# Config blocks that name a copy of the results and change none of them (config `release`):
+# a run has the same hash whatever they say, and the same as before they existed.
+UNHASHED = ("release",)
+
+
 def config_hash(config: dict) -> str:
-    return hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()[:12]
+    hashed = {key: value for key, value in config.items() if key not in UNHASHED}
+    return hashlib.sha256(json.dumps(hashed, sort_keys=True).encode()).hexdigest()[:12]
 
 
 @functools.cache

@@ -267,6 +267,19 @@ properties:
                    description: Coverage of the intervals.}
       precision_at: {type: integer, minimum: 1, default: 5,
                      description: "precision@k is reported for k = 1 .. this."}
+  release:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >
+      The versioned copy of the generated data that `snakemake -j2 release` writes to
+      results/release/topgrasp-{name}-{version}/ (docs/release.md); not part of `all`. Left
+      out of the config's hash: it names the copy and changes no result.
+    properties:
+      name: {type: ["string", "null"], pattern: "^[A-Za-z0-9_.-]+$", default: null,
+             description: "The release's name; null: the stem of the last --configfile (config/study.yaml gives study), default for the embedded config."}
+      version: {type: string, pattern: "^[A-Za-z0-9_.-]+$", default: "1.0.0",
+                description: "The release's version; raise it whenever the data of a published name change."}
   training:
     type: object
     additionalProperties: false

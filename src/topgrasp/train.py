@@ -28,12 +28,23 @@ class Split:
     row."""
 
     def __init__(self, templates_path, index_path, standoff: int):
-        self.x = np.load(templates_path, mmap_mode="r")
         index = pd.read_parquet(index_path)
         columns = {"object": "object", "set": "set", f"grasp_id_{standoff}": "grasp_id",
                    f"y{standoff}": "y", f"p{standoff}": "p"}
-        self.rows = index.reindex(columns=list(columns)).rename(columns=columns)
-        self.rows = self.rows.astype({"y": np.int64, "p": float}) if len(index) else self.rows
+        self._fill(np.load(templates_path, mmap_mode="r"),
+                   index.reindex(columns=list(columns)).rename(columns=columns))
+
+    @classmethod
+    def from_rows(cls, x, rows: pd.DataFrame) -> "Split":
+        """From templates and their rows (columns object, set, grasp_id, y, p, row for row),
+        such as a release's (topgrasp.release_data.standoff_rows)."""
+        split = object.__new__(cls)
+        split._fill(x, rows[["object", "set", "grasp_id", "y", "p"]].reset_index(drop=True))
+        return split
+
+    def _fill(self, x, rows: pd.DataFrame) -> None:
+        self.x = x
+        self.rows = rows.astype({"y": np.int64, "p": float}) if len(rows) else rows
         self.objects = self.rows["object"].to_numpy()
         self.set_id = pd.factorize(self.rows["set"])[0]
         self.y = self.rows["y"].to_numpy()

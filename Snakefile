@@ -46,6 +46,7 @@ include: "workflow/rules/train.smk"
 include: "workflow/rules/evaluate.smk"
 include: "workflow/rules/execute.smk"
 include: "workflow/rules/report.smk"
+include: "workflow/rules/release.smk"
 
 
 onstart:

@@ -40,6 +40,7 @@ STAGES = {
     "execute": "execute",
     "closed-loop": "closed_loop",
     "report": "report",
+    "release": "release",
     "predict": "predict",
 }
 

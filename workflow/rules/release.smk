@@ -1,0 +1,38 @@
+# The versioned release of the generated data (topgrasp.release, docs/release.md): not part
+# of `all`; `snakemake -j2 release` packs the files the data stages already made.
+from topgrasp.release import DATA_BLOCKS
+
+
+def release_name():
+    """release.name, else the last --configfile's stem (`default`: the embedded config)."""
+    if config["release"]["name"]:
+        return config["release"]["name"]
+    files = workflow.overwrite_configfiles
+    return os.path.splitext(os.path.basename(files[-1]))[0] if files else "default"
+
+
+rule release:
+    input:
+        catalog="results/catalog.csv",
+        split="results/dataset/split.csv",
+        stats="results/dataset/stats.csv",
+        arrays=DATASET_ARRAYS,
+        indexes=DATASET_INDEXES,
+        meshes=expand("results/meshes/{object}", object=OBJECTS.index),
+        grasps=expand("results/grasps/{object}.parquet", object=OBJECTS.index),
+        robustness=expand("results/robustness/{object}.parquet", object=OBJECTS.index),
+    output:
+        out=directory(f"results/release/topgrasp-{release_name()}-{config['release']['version']}"),
+    log:
+        "logs/release.log",
+    conda:
+        "../envs/topgrasp.yaml"
+    params:
+        # Every block that made the data: the card shows them, a change rebuilds the release.
+        config=stage_config("release", *DATA_BLOCKS),
+        files=stage_files,
+        objects=list(OBJECTS.index),
+        config_hash=config_hash(config),
+    shell:
+        "topgrasp release --config {params.config:q} --rule release build {params.files}"
+        " --objects {params.objects:q} --config-hash {params.config_hash} > {log:q} 2>&1"

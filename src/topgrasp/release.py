@@ -49,17 +49,16 @@ SHARED_COLUMNS = ["object", "group", "split", "set", "view", "point_id", "roll_i
 
 STEPS = {
     "build": Stage(help="write a release folder from the pipeline's files", files={
-        "catalog": Input("results/catalog.csv"),
-        "split": Input("results/dataset/split.csv"),
-        "stats": Input("results/dataset/stats.csv"),
         "arrays": Input(f"the sets' template arrays (.npy), one per (group, split) in {PARTS}",
                         many=True),
         "indexes": Input("their indexes (Parquet), in the same order", many=True),
-        "meshes": Input("each object's folder from preprocess, in the order of --objects",
-                        many=True),
-        "grasps": Input("grasps parquet of each object, in the order of --objects", many=True),
-        "robustness": Input("robustness parquet of each object, in the order of --objects",
-                            many=True),
+        # Per object, in the order of --objects:
+        "meshes": Input("each object's folder from preprocess", many=True),
+        "grasps": Input("each object's grasps (Parquet)", many=True),
+        "robustness": Input("each object's robustness (Parquet)", many=True),
+        "catalog": Input("results/catalog.csv"),
+        "split": Input("results/dataset/split.csv"),
+        "stats": Input("results/dataset/stats.csv"),
         "out": Output("the release folder, results/release/topgrasp-{name}-{version}"),
     }),
     "verify": Stage(help="check a release's checksums and manifest; exit 1 on any problem"),
@@ -202,7 +201,7 @@ def build(args) -> Logged:
     release_data.write_checksums(folder)
     shutil.rmtree(out, ignore_errors=True)
     os.replace(folder, out)
-    size = sum((out / name).stat().st_size for name in release_data.files_in(out))
+    size = sum(path.stat().st_size for path in out.rglob("*") if path.is_file())
     print(f"{out}: {manifest['rows']} templates, {len(objects)} objects, {size / 1e6:.2f} MB")
     return Logged(params={"release": out.name},
                   metrics={"rows": manifest["rows"], "objects": len(objects), "bytes": size})

@@ -8,6 +8,7 @@ from snakemake.exceptions import WorkflowError
 
 from topgrasp import methods
 from topgrasp.dataset import SPLITS
+from topgrasp.release import DATA_BLOCKS
 from topgrasp.train import DATA_SETTINGS
 from topgrasp.sources import GROUPS, ConfigError, list_objects
 from topgrasp.tracking import config_hash
@@ -137,3 +138,15 @@ TABLE5 = expand(
     "results/table5{suffix}",
     suffix=[["", "_standoff1"][k] for k in config["training"]["standoffs"]],
 )
+
+
+def release_name():
+    """release.name, else the last --configfile's stem (`default`: the embedded config)."""
+    if config["release"]["name"]:
+        return config["release"]["name"]
+    files = workflow.overwrite_configfiles
+    return os.path.splitext(os.path.basename(files[-1]))[0] if files else "default"
+
+
+# The release (release.smk): topgrasp-{name}-{version}.
+RELEASE = f"results/release/topgrasp-{release_name()}-{config['release']['version']}"

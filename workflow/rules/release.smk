@@ -1,14 +1,5 @@
 # The versioned release of the generated data (topgrasp.release, docs/release.md): not part
 # of `all`; `snakemake -j2 release` packs the files the data stages already made.
-from topgrasp.release import DATA_BLOCKS
-
-
-def release_name():
-    """release.name, else the last --configfile's stem (`default`: the embedded config)."""
-    if config["release"]["name"]:
-        return config["release"]["name"]
-    files = workflow.overwrite_configfiles
-    return os.path.splitext(os.path.basename(files[-1]))[0] if files else "default"
 
 
 rule release:
@@ -22,7 +13,7 @@ rule release:
         grasps=expand("results/grasps/{object}.parquet", object=OBJECTS.index),
         robustness=expand("results/robustness/{object}.parquet", object=OBJECTS.index),
     output:
-        out=directory(f"results/release/topgrasp-{release_name()}-{config['release']['version']}"),
+        out=directory(RELEASE),
     log:
         "logs/release.log",
     conda:
@@ -32,6 +23,7 @@ rule release:
         config=stage_config("release", *DATA_BLOCKS),
         files=stage_files,
         objects=list(OBJECTS.index),
+        # The whole config's, as summary.md's and the MLflow parent run's: the card names the run.
         config_hash=config_hash(config),
     shell:
         "topgrasp release --config {params.config:q} --rule release build {params.files}"

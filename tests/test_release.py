@@ -96,7 +96,7 @@ def build(results, config, out):
               "--meshes", *files(results, "meshes/{object}"),
               "--grasps", *files(results, "grasps/{object}.parquet"),
               "--robustness", *files(results, "robustness/{object}.parquet"),
-              "--out", str(out), "--config-hash", "0123456789ab"])
+              "--checksums", str(out / "checksums.sha256"), "--config-hash", "0123456789ab"])
     return out
 
 
@@ -204,7 +204,7 @@ def test_the_release_rule_names_its_stage_files_and_is_not_in_all(tmp_path):
     argv = shlex.split(line.removeprefix("Shell command: topgrasp "))
     module, args = cli.parse(argv[:argv.index(">")])
     assert module.__name__ == "topgrasp.release" and args.step == "build"
-    assert args.out == "results/release/topgrasp-smoke-1.0.0"
+    assert args.checksums == "results/release/topgrasp-smoke-1.0.0/checksums.sha256"
     stats = snakemake(tmp_path, "-n", "all").stdout.split("Job stats:")[1].split("Reasons:")[0]
     assert "release" not in stats.split() and "train" in stats.split()
 

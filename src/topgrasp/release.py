@@ -59,7 +59,9 @@ STEPS = {
         "catalog": Input("results/catalog.csv"),
         "split": Input("results/dataset/split.csv"),
         "stats": Input("results/dataset/stats.csv"),
-        "out": Output("the release folder, results/release/topgrasp-{name}-{version}"),
+        # A file, not the folder: Snakemake would add its own marker to a directory output.
+        "checksums": Output("the release's checksums.sha256, written last; its folder, "
+                            "results/release/topgrasp-{name}-{version}/, is the release"),
     }),
     "verify": Stage(help="check a release's checksums and manifest; exit 1 on any problem"),
 }
@@ -165,7 +167,9 @@ def package_versions() -> dict:
 
 
 def build(args) -> Logged:
-    out = Path(args.out)
+    if Path(args.checksums).name != release_data.CHECKSUMS:
+        raise SystemExit(f"--checksums must name a {release_data.CHECKSUMS}: {args.checksums}")
+    out = Path(args.checksums).parent
     folder = out.with_name(out.name + ".partial")  # renamed once whole
     shutil.rmtree(folder, ignore_errors=True)
     for sub in ("hypotheses", "templates", "objects"):

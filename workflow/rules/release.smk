@@ -13,7 +13,8 @@ rule release:
         grasps=expand("results/grasps/{object}.parquet", object=OBJECTS.index),
         robustness=expand("results/robustness/{object}.parquet", object=OBJECTS.index),
     output:
-        out=directory(RELEASE),
+        # The file written last (the stage writes the whole folder RELEASE).
+        checksums=f"{RELEASE}/checksums.sha256",
     log:
         "logs/release.log",
     conda:

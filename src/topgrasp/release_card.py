@@ -162,6 +162,8 @@ def generation(facts, config) -> str:
     sensor = {key: config[key] for key in ("camera", "noise", "views")}
     physics = {key: config[key] for key in ("simulation", "gripper", "grasps")}
     packages = ", ".join(f"{k} {v}" for k, v in facts["packages"].items())
+    normals = {"mesh": "mesh's", "view": "view cloud's estimated"}[
+        config["templates"]["frame_normals"]]
     config_row = (f"{facts['config_files']} (hash {facts['config_hash']}: the run's MLflow "
                   "parent run has the same)")
     return f"""| | |
@@ -176,10 +178,11 @@ convex pieces (objects/); a simulated depth camera saw it from {config['views'][
 viewpoints on a sphere with a stereo-like noise model; contact points were sampled on the
 mesh, each with {config['grasps']['rolls']} rolls and two stand-offs; each grasp was tried
 {config['simulation']['trials']} times in pybullet (the first as sampled, the others with the
-hand pose perturbed and friction scaled) and each template was extracted from one view's
-cloud alone, never the mesh. Templates further than {config['sets']['max_angle_deg']}° from
-their view are not in the sets and not here. Every setting is in config.yaml; the sensor's
-and the physics':
+hand pose perturbed and friction scaled). Each template's cells come from one view's noisy
+cloud and depth image alone; its frame's z is the {normals} normal at the contact point
+(`templates.frame_normals`). Templates whose normal is further than
+{config['sets']['max_angle_deg']}° from their view are not in the sets and not here. Every
+setting is in config.yaml; the sensor's and the physics':
 
 ```yaml
 {yaml.safe_dump(sensor, sort_keys=False).strip()}

@@ -142,6 +142,18 @@ def test_a_release_holds_the_sets_rows_templates_and_outcomes(pipeline, config, 
     assert "0123456789ab" in card and "docs/benchmarks.md" in card
 
 
+def test_the_cards_code_runs_as_shown(pipeline, config, tmp_path, monkeypatch):
+    """Its pandas / NumPy and loader examples, from the release's parent folder (not the
+    Hugging Face one: `datasets` is optional and not installed here)."""
+    release = build(pipeline, config, tmp_path / "topgrasp-tiny-1.0.0")
+    blocks = (release / "README.md").read_text().split("```python\n")[1:]
+    examples = [block.split("```")[0] for block in blocks]
+    assert len(examples) == 3 and "load_dataset" in examples[2]
+    monkeypatch.chdir(tmp_path)
+    for example in examples[:2]:
+        exec(example, {})
+
+
 def test_verify_names_every_missing_extra_and_altered_file(pipeline, config, tmp_path):
     release = build(pipeline, config, tmp_path / "topgrasp-tiny-1.0.0")
     templates = release / "templates" / "small-train.npy"

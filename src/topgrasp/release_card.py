@@ -73,7 +73,7 @@ def card(facts: dict, config: dict, shards: list, template_shape: list, catalog:
         "## Columns of hypotheses/*.parquet\n\nOne row per template; the columns with `_k` "
         "come twice, k = 0 and 1, one for each stand-off of the same contact and roll.\n\n"
         + table(COLUMNS, ["column", "meaning"]),
-        "## Loading\n\n" + loading(facts["name"]),
+        "## Loading\n\n" + loading(facts["name"], shards),
         "## How it was generated\n\n" + generation(facts, config),
         "## Labels and their noise\n\n" + noise(simulation, labels, folder, shards),
         "## Sizes and data ratios\n\n" + sizes(stats, catalog),
@@ -125,13 +125,15 @@ def files(shards, folder: Path) -> str:
             + table(shard_rows, ["group", "split", "rows"]))
 
 
-def loading(name: str) -> str:
+def loading(name: str, shards: list) -> str:
+    first = shards[0] if shards else {"hypotheses": "hypotheses/small-train.parquet",
+                                      "templates": "templates/small-train.npy"}
     return f"""With pandas and NumPy alone:
 
 ```python
 import numpy as np, pandas as pd
-rows = pd.read_parquet("{name}/hypotheses/small-train.parquet")
-templates = np.load("{name}/templates/small-train.npy")   # row k = rows.iloc[k]
+rows = pd.read_parquet("{name}/{first['hypotheses']}")
+templates = np.load("{name}/{first['templates']}")   # row k = rows.iloc[k]
 ```
 
 With the loaders (`topgrasp/release_data.py`: NumPy and pandas only; copy the file if

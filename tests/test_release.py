@@ -228,7 +228,9 @@ def test_training_from_the_smoke_release_gives_the_train_jobs_scores(smoke_runs,
     run = tmp_path / "run"
     for folder in ("meshes", "views", "grasps", "robustness", "templates", "dataset"):
         shutil.copytree(smoke_runs[0] / "results" / folder, run / "results" / folder)
-    shutil.copy2(smoke_runs[0] / "results" / "catalog.csv", run / "results" / "catalog.csv")
+    # The MLflow store too: a new one would cost its schema migrations.
+    for file in ("catalog.csv", "mlflow.db"):
+        shutil.copy2(smoke_runs[0] / "results" / file, run / "results" / file)
     done = snakemake(run, "-j2", "release", "--rerun-triggers", "mtime")
     assert re.search(r"^total\s+1$", done.stdout + done.stderr, re.MULTILINE)  # release alone
     release = run / "results" / "release" / "topgrasp-smoke-1.0.0"

@@ -33,6 +33,7 @@ wildcard_constraints:
     method="|".join(METHODS),
     group="|".join(GROUPS),
     standoff="[01]",
+    fold="[0-9]+",
     seed="[0-9]+",
 
 

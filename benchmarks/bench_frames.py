@@ -40,8 +40,8 @@ MODES = ("cloud", "mesh")
 def one_object(task):
     """Closed-loop rows of one test object, with one kind of normals."""
     results, config, group, name, seed, methods, train_seed, mode = task
-    models = [model_archive.load(f"{results}/models/{m}/{group}_standoff0_seed{train_seed}.model")
-              for m in methods]
+    models = [model_archive.load(
+        f"{results}/models/{m}/{group}_standoff0_fold0_seed{train_seed}.model") for m in methods]
     rows = object_loop(name, f"{results}/meshes/{name}", seed, models, config,
                        mesh_frames=mode == "mesh")
     return [{**row, "method": f"{row['method']}/{mode}", "group": group, "standoff": 0,

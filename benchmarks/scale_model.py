@@ -35,13 +35,13 @@ longest measured job and the target's median and longest (the costliest measured
 the target's settings): on many cores the longest job, not the mean, bounds a stage's wall
 time.
 
-Training is counted per job (methods x groups x stand-offs x seeds, the methods resolved as the
-Snakefile does), each from the measured jobs of its method: a fixed part plus a part that
-grows with the job's work, fitted as a line through the method's measured jobs. A CNN-type
-job's work is its optimizer steps, which the config sets (`steps` per model, or `epochs`
-passes over each model's training templates, so that groups of other sizes do other work);
-the forest's and LambdaRank's is the group's training templates, projected from the measured
-ones per training object.
+Training is counted per job (methods x groups x stand-offs x folds x seeds, the methods
+resolved as the Snakefile does), each from the measured jobs of its method: a fixed part plus
+a part that grows with the job's work, fitted as a line through the method's measured jobs. A
+CNN-type job's work is its optimizer steps, which the config sets (`steps` per model, or
+`epochs` passes over each model's training templates, so that groups of other sizes do other
+work); the forest's and LambdaRank's is the group's training templates, projected from the
+measured ones per training object.
 
 Disk is scaled the same way from the sizes of each output folder. Prints Markdown tables.
 
@@ -80,9 +80,9 @@ DISK = {"meshes": "preprocess", "views": "render", "grasps": "grasps", "labels":
 
 
 def training_jobs(config: dict) -> list:
-    """(method, group) of each training job of `config` (stand-offs x seeds of each)."""
+    """(method, group) of each training job of `config` (stand-offs x folds x seeds of each)."""
     training = config["training"]
-    repeats = len(training["standoffs"]) * len(training["seeds"])
+    repeats = len(training["standoffs"]) * config["split"]["folds"] * len(training["seeds"])
     return [(method, group) for method in methods.configured(training) for group in GROUPS
             for _ in range(repeats)]
 
@@ -104,14 +104,21 @@ def training_work(config: dict, method: str, hypotheses: float) -> float:
 
 def training_rows(results: Path, measured: dict, target: dict) -> tuple[pd.Series, pd.Series]:
     """Training hypotheses per group: measured (the run's dataset statistics) and projected to
-    `target`: scaled by its training objects per group (objects x (1 - test fraction)) and
-    its templates per object, each against the measured config's."""
+    `target`: scaled by its training objects per group (objects x (1 - test fraction), or
+    with k folds objects x (k - 1) / k) and its templates per object, each against the
+    measured config's. A run measured with folds: its jobs' mean training rows."""
     def training_objects(config):
         groups = list_objects(config)["group"].value_counts().reindex(GROUPS, fill_value=0)
-        return groups * (1 - config["split"]["test_fraction"])
+        folds = config["split"]["folds"]
+        return groups * (1 - config["split"]["test_fraction"] if folds == 1
+                         else (folds - 1) / folds)
 
     stats = pd.read_csv(results / "dataset" / "stats.csv")
-    rows = stats[stats["split"] == "train"].set_index("group")["hypotheses"]
+    folds = measured["split"]["folds"]
+    if folds == 1:
+        rows = stats[stats["split"] == "train"].set_index("group")["hypotheses"]
+    else:  # each fold trains on the other k - 1 folds' rows
+        rows = stats.groupby("group")["hypotheses"].sum() * (folds - 1) / folds
     scale = work(target)["templates"] / work(measured)["templates"]
     ratio = training_objects(target) / training_objects(measured).replace(0, np.nan)
     return rows, (rows * ratio * scale).reindex(GROUPS).fillna(0)
@@ -123,9 +130,9 @@ def project_training(seconds: pd.Series, results: Path, measured: dict,
     that grows with its work (training_work), fitted on the measured jobs of that method (a
     line through its groups' jobs; through zero where they all did the same work), a method
     not measured from all jobs per unit of work. A benchmark file is
-    {method}_{group}_standoff{s}_seed{n} (a method's name may hold "_", a group's not)."""
+    {method}_{group}_standoff{s}_fold{f}_seed{n} (a method's name may hold "_", a group's not)."""
     measured_rows, target_rows = training_rows(results, measured, target)
-    parts = seconds.index.str.rsplit("_", n=3)
+    parts = seconds.index.str.rsplit("_", n=4)
     jobs = pd.DataFrame({"method": parts.str[0], "group": parts.str[1], "s": seconds.values})
     jobs["work"] = [training_work(measured, m, measured_rows.get(g, 0))
                     for m, g in zip(jobs["method"], jobs["group"], strict=True)]

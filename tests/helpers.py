@@ -1,6 +1,7 @@
 """What several test files share: running the real `snakemake` on a config, and meshes
 made on the spot (good ones and the faulty kinds preprocessing must reject)."""
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -10,6 +11,7 @@ import pandas as pd
 import trimesh
 import yaml
 
+from topgrasp import cli, dataset
 from topgrasp.geometry import hand_rotation, matrix_to_quaternion
 from topgrasp.grasps import pose_columns
 
@@ -106,3 +108,72 @@ def top_face_grasps(roll, standoffs=(0.0, 0.02)) -> pd.DataFrame:
     k = len(standoffs)
     return grasp_table(np.tile([0.0, 0.06, 0.0], (k, 1)), np.tile([0.0, 1.0, 0.0], (k, 1)),
                        roll, np.array(standoffs))
+
+
+def write_object(results, name, rng):
+    """A hand-made object's files as the data stages write them: mesh folder, 2 contact
+    points × 1 roll × 2 stand-offs, their trials, and one template per point in each of 2
+    views."""
+    mesh = results / "meshes" / name
+    mesh.mkdir(parents=True)
+    for file in ("mesh.obj", "collision.obj", "object.urdf", "meta.json"):
+        (mesh / file).write_text(f"{name} {file}\n")
+    grasps = pd.DataFrame({
+        "grasp_id": range(4), "point_id": [0, 0, 1, 1], "roll_id": 0, "standoff_id": [0, 1] * 2,
+        **{f"contact_{a}": rng.uniform(-0.02, 0.02, 4) for a in "xyz"},
+        "normal_x": 0.0, "normal_y": 0.0, "normal_z": 1.0, "roll": 0.5,
+        "standoff": [0.0, 0.02] * 2, **{f"pos_{a}": rng.uniform(size=4) for a in "xyz"},
+        "quat_x": 0.0, "quat_y": 0.0, "quat_z": 0.0, "quat_w": 1.0})
+    success = rng.integers(0, 3, 4)
+    robustness = pd.DataFrame({"grasp_id": range(4), "trials": 2, "valid": 2, "collision": 0,
+                               "no_contact": 0, "slipped": 2 - success, "success": success,
+                               "invalid": 0, "p": success / 2})
+    index = pd.DataFrame({"object": name, "view": [0, 0, 1, 1], "point_id": [0, 1] * 2,
+                          "roll_id": 0, "grasp_id_0": [0, 2] * 2, "grasp_id_1": [1, 3] * 2,
+                          "angle": 0.3, "surface_points": 40, "row": 10, "col": 20})
+    for folder in ("grasps", "robustness", "templates"):
+        (results / folder).mkdir(exist_ok=True)
+    grasps.to_parquet(results / "grasps" / f"{name}.parquet")
+    robustness.to_parquet(results / "robustness" / f"{name}.parquet")
+    index.to_parquet(results / "templates" / f"{name}.parquet")
+    np.savez(results / "templates" / f"{name}.npz",
+             templates=rng.uniform(size=(4, 3, 8, 8)).astype(np.float16))
+
+
+def object_files(results, pattern, objects):
+    return [str(results / pattern.format(object=name)) for name in objects]
+
+
+def part_files(results, suffix, folds):
+    """The sets' files (`suffix` npy or parquet) of every (group, part), in the rule's order."""
+    return [str(results / "dataset" / f"{group}_{part}.{suffix}")
+            for group, part in dataset.parts(folds)]
+
+
+def hand_made_results(results, split: dict, config, folds=1, seed=0):
+    """A tiny results/ made by hand up to the sets, which topgrasp dataset makes from it:
+    the objects of `split` (name -> its part: train / test, or fold0 ... with `folds`), all
+    in the small group, each as write_object makes it."""
+    rng = np.random.default_rng(seed)
+    for name in split:
+        write_object(results, name, rng)
+    sources = [("bottles", "named")[i % 2] for i in range(len(split))]
+    pd.DataFrame({"object": list(split), "source": sources, "group": "small",
+                  "status": "ok", "reason": ""}).to_csv(results / "catalog.csv", index=False)
+    (results / "dataset").mkdir()
+    pd.DataFrame({"object": list(split), "group": "small", "split": list(split.values())}
+                 ).to_csv(results / "dataset" / "split.csv", index=False)
+    stage = json.dumps({"seed": 0, "labels": config["labels"], "sets": config["sets"],
+                        "split": {**config["split"], "folds": folds}})
+    cli.main(["dataset", "--config", stage, "binarize", "--objects", *split, "--robustness",
+              *object_files(results, "robustness/{object}.parquet", split),
+              "--out", str(results / "dataset" / "labels.parquet")])
+    cli.main(["dataset", "--config", stage, "sets", "--objects", *split,
+              "--labels", str(results / "dataset" / "labels.parquet"),
+              "--split", str(results / "dataset" / "split.csv"),
+              "--index", *object_files(results, "templates/{object}.parquet", split),
+              "--templates", *object_files(results, "templates/{object}.npz", split),
+              "--arrays", *part_files(results, "npy", folds),
+              "--indexes", *part_files(results, "parquet", folds),
+              "--stats", str(results / "dataset" / "stats.csv")])
+    return results

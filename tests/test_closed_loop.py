@@ -52,7 +52,7 @@ def test_each_closed_loop_grasp_is_what_topgrasp_predict_returns(smoke_runs, tmp
             o3d.utility.Vector3dVector(views["points"][start:end].astype(np.float64))))
         eye = views["camera_poses"][view][:3, 3]
         model = results / "models" / row.method / \
-            f"{row.group}_standoff{row.standoff}_seed{row.seed}.model"
+            f"{row.group}_standoff{row.standoff}_fold{row.fold}_seed{row.seed}.model"
         out = subprocess.run(
             [sys.executable, "-m", "topgrasp.cli", "predict", "--model", str(model),
              "--cloud", str(cloud), "--viewpoint", *map(str, eye), "--target", "0", "0", "0"],

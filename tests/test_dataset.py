@@ -2,7 +2,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from topgrasp.dataset import binarize, hypothesis_table, split_objects, statistics
+from topgrasp.dataset import (
+    binarize,
+    fold_parts,
+    hypothesis_table,
+    part_names,
+    split_objects,
+    statistics,
+)
 
 
 def test_binarize_is_strictly_above_the_threshold_and_nan_is_negative():
@@ -34,6 +41,24 @@ def test_split_is_by_object_within_groups_stratified_and_seeded():
     assert split.loc[split["group"] == "large", "split"].tolist() == ["train"]
     assert split.equals(split_objects(table, 0.3, seed=0))
     assert not split.equals(split_objects(table, 0.3, seed=1))
+
+
+def test_folds_make_every_object_a_test_object_exactly_once():
+    table = objects({"bottles": (6, 4), "small": (7, 0), "medium": (1, 1), "large": (1, 0)})
+    split = split_objects(table, 0.3, seed=0, folds=3)
+    assert split["object"].tolist() == sorted(table["object"])  # each object in one fold
+    assert set(split["split"]) == set(part_names(3)) == {"fold0", "fold1", "fold2"}
+    sizes = split.groupby(["group", "split"]).size().unstack(fill_value=0)
+    assert (sizes.max(axis=1) - sizes.min(axis=1) <= 1).all()  # folds differ by one at most
+    bottles = split[split["group"] == "bottles"].set_index("object")["split"]
+    positives = bottles[bottles.index.str.startswith("bottles_p")].value_counts()
+    assert positives.max() - positives.min() <= 1  # the objects with a positive spread
+    assert split.equals(split_objects(table, 0.3, seed=0, folds=3))
+    assert not split.equals(split_objects(table, 0.3, seed=1, folds=3))
+    for fold in range(3):  # a fold trains on the other folds, never on its own test objects
+        train, test = fold_parts(fold, 3)
+        assert test == f"fold{fold}" and sorted([*train, test]) == part_names(3)
+    assert fold_parts(0, 1) == (["train"], "test")  # one fold: the train / test split
 
 
 def test_sets_kinds_and_angle_limit():

@@ -126,6 +126,45 @@ def test_bootstrap_interval_covers_objects_that_disagree():
     assert set(np.unique(resampled)) == {0.0, 0.5, 1.0}  # both, or one object twice
 
 
+def two_level_interval(values: np.ndarray, object_fold: np.ndarray, samples: int = 20000):
+    """The 95% interval of the mean of one set per object, resampling folds then objects."""
+    objects = np.array([f"o{i:03d}" for i in range(len(values))])
+    sets = pd.DataFrame({"seed": 0, "object": objects, "top_p": values})
+    weights = intervals.fold_object_weights(object_fold, samples, seed=0)
+    return intervals.percentile_interval(
+        intervals.seed_mean(sets, "top_p", objects, weights)[1], 0.95)
+
+
+def test_one_fold_resamples_exactly_as_the_objects_alone():
+    assert np.array_equal(intervals.fold_object_weights(np.zeros(7), 300, seed=4),
+                          intervals.object_weights(7, 300, seed=4))
+    weights = intervals.fold_object_weights(np.repeat([0, 1, 2], [3, 4, 5]), 300, seed=4)
+    assert (weights.sum(axis=1) > 0).all() and weights.shape == (300, 12)
+
+
+def test_identical_folds_give_the_one_level_interval(rng):
+    values = np.tile(rng.uniform(size=10), 3)  # three folds holding the same objects' values
+    folds = np.repeat([0, 1, 2], 10)
+    one_level = two_level_interval(values, np.zeros(30))
+    assert two_level_interval(values, folds) == pytest.approx(one_level, abs=0.01)
+
+
+def test_folds_that_disagree_widen_the_interval_to_cover_both(rng):
+    values = np.concatenate([0.2 + 0.02 * rng.normal(size=10), 0.8 + 0.02 * rng.normal(size=10)])
+    low, high = two_level_interval(values, np.repeat([0, 1], 10))
+    assert low < 0.25 and high > 0.75  # either fold drawn twice
+    low, high = two_level_interval(values, np.zeros(20))  # the pooled objects alone
+    assert 0.3 < low < high < 0.7
+
+
+def test_differences_give_both_intervals_the_same_with_one_fold():
+    sets = evaluated_sets({"ranking": [1, 1, 1, 0], "cnn": [1, 0, 0, 0], "forest": [1, 1, 0, 0]})
+    _, differences = summarize(sets.assign(fold=0), {"bootstrap": 300, "confidence": 0.95,
+                                                     "precision_at": 1}, seed=0)
+    assert (differences["low"] == differences["low_objects"]).all()
+    assert (differences["high"] == differences["high_objects"]).all()
+
+
 def test_seeds_are_averaged_and_objects_weigh_by_their_sets():
     sets = pd.DataFrame({"seed": [0, 0, 0, 1, 1, 1], "object": ["a", "a", "b"] * 2,
                          "top1": [1.0, 1.0, 0.0, 0.0, 0.0, 0.0]})
@@ -194,7 +233,8 @@ def test_kept_scores_give_tau_from_training_rows_only():
         "split": ["train"] * 4 + ["test"] * 2, "set": ["a", "a", "b", "b", "c", "c"],
         "object": ["o", "o", "q", "q", "r", "r"], "grasp_id": range(6),
         "y": [1, -1, -1, -1, 1, -1], "p": [1.0, 0.0, 0.1, 0.2, 1.0, 0.0],
-        "score": [0.8, 0.2, 0.5, 0.4, 0.3, 0.1], "fold": [0, 0, 1, 1, -1, -1]})
+        "score": [0.8, 0.2, 0.5, 0.4, 0.3, 0.1], "fold": 0,
+        "cv_fold": [0, 0, 1, 1, -1, -1]})
     sets = score_file_sets(scores, max_k=2)
     assert sets["tau"].nunique() == 1
     tau = sets["tau"].iloc[0]
@@ -231,7 +271,7 @@ def kept(method, scores, sets, y, objects=None, split="test"):
                          "split": split, "set": sets, "grasp_id": range(n), "y": y,
                          "object": objects if objects is not None else sets,
                          "p": (np.asarray(y) > 0).astype(float), "score": scores,
-                         "fold": -1})
+                         "fold": 0, "cv_fold": -1})
 
 
 def test_best_test_tau_bounds_top1_at_every_threshold(rng):

@@ -69,11 +69,12 @@ def test_the_same_grasp_gets_the_same_trials_whichever_set_picks_it(box):
 
 def test_method_picks_are_the_top_ranked_grasp_of_each_test_set_with_its_tau():
     def rows(split, set_id, scores, ys):
-        return pd.DataFrame({"method": "cnn", "group": "small", "standoff": 0, "seed": 0,
-                             "split": split, "set": set_id, "object": set_id.split("/")[0],
+        return pd.DataFrame({"method": "cnn", "group": "small", "standoff": 0, "fold": 0,
+                             "seed": 0, "split": split, "set": set_id,
+                             "object": set_id.split("/")[0],
                              "grasp_id": np.arange(len(scores)) + 10, "y": ys,
                              "p": (np.array(ys) > 0).astype(float), "score": scores,
-                             "fold": 0})
+                             "cv_fold": 0})
 
     scores = pd.concat([rows("train", "a/0", [0.9, 0.1], [1, -1]),
                         rows("train", "a/1", [0.2, 0.3], [-1, -1]),

@@ -73,7 +73,7 @@ def test_runs_metrics_and_artifacts_are_served(server):
         "preprocess", "render", "grasps", "simulate", "templates", "catalog", "binarize",
         "split", "sets", "train", "evaluate", "report"}
 
-    ranking = children["train/ranking/small/0/0"]  # a group with training data
+    ranking = children["train/ranking/small/0/0/0"]  # a group with training data
     metrics = {m["key"] for m in ranking["data"]["metrics"]}
     assert {"cv_top1", "tau", "loss"} <= metrics
     history = get(server, "metrics/get-history", run_id=ranking["info"]["run_id"],

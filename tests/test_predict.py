@@ -15,7 +15,7 @@ from topgrasp import model_archive
 from topgrasp.geometry import look_at
 from topgrasp.predict import depth_image, hypotheses, read_cloud, top_grasp
 
-MODEL = "models/{method}/{group}_standoff0_seed0.model"
+MODEL = "models/{method}/{group}_standoff0_fold0_seed0.model"
 
 
 @pytest.fixture(scope="module")

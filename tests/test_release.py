@@ -11,11 +11,10 @@ import shutil
 import numpy as np
 import pandas as pd
 import pytest
-from helpers import ROOT, snakemake
+from helpers import ROOT, hand_made_results, object_files, part_files, snakemake
 
 from topgrasp import cli, methods, release_card, release_data
 from topgrasp.config import load_config, load_config_file
-from topgrasp.dataset import PARTS
 from topgrasp.release import DATA_BLOCKS
 from topgrasp.tracking import config_hash
 from topgrasp.train import Split, train_and_score
@@ -23,67 +22,18 @@ from topgrasp.train import Split, train_and_score
 OBJECTS = {"ball": "train", "cube": "test"}  # both in the small group
 
 
-def write_object(results, name, rng):
-    """A hand-made object's files as the data stages write them: mesh folder, 2 contact
-    points × 1 roll × 2 stand-offs, their trials, and one template per point in each of 2
-    views."""
-    mesh = results / "meshes" / name
-    mesh.mkdir(parents=True)
-    for file in ("mesh.obj", "collision.obj", "object.urdf", "meta.json"):
-        (mesh / file).write_text(f"{name} {file}\n")
-    grasps = pd.DataFrame({
-        "grasp_id": range(4), "point_id": [0, 0, 1, 1], "roll_id": 0, "standoff_id": [0, 1] * 2,
-        **{f"contact_{a}": rng.uniform(-0.02, 0.02, 4) for a in "xyz"},
-        "normal_x": 0.0, "normal_y": 0.0, "normal_z": 1.0, "roll": 0.5,
-        "standoff": [0.0, 0.02] * 2, **{f"pos_{a}": rng.uniform(size=4) for a in "xyz"},
-        "quat_x": 0.0, "quat_y": 0.0, "quat_z": 0.0, "quat_w": 1.0})
-    success = rng.integers(0, 3, 4)
-    robustness = pd.DataFrame({"grasp_id": range(4), "trials": 2, "valid": 2, "collision": 0,
-                               "no_contact": 0, "slipped": 2 - success, "success": success,
-                               "invalid": 0, "p": success / 2})
-    index = pd.DataFrame({"object": name, "view": [0, 0, 1, 1], "point_id": [0, 1] * 2,
-                          "roll_id": 0, "grasp_id_0": [0, 2] * 2, "grasp_id_1": [1, 3] * 2,
-                          "angle": 0.3, "surface_points": 40, "row": 10, "col": 20})
-    for folder in ("grasps", "robustness", "templates"):
-        (results / folder).mkdir(exist_ok=True)
-    grasps.to_parquet(results / "grasps" / f"{name}.parquet")
-    robustness.to_parquet(results / "robustness" / f"{name}.parquet")
-    index.to_parquet(results / "templates" / f"{name}.parquet")
-    np.savez(results / "templates" / f"{name}.npz",
-             templates=rng.uniform(size=(4, 3, 8, 8)).astype(np.float16))
+@pytest.fixture
+def pipeline(tmp_path, config):
+    """A tiny results/ made by hand up to the sets (helpers.hand_made_results)."""
+    return hand_made_results(tmp_path / "results", OBJECTS, config)
 
 
 def files(results, pattern):
-    return [str(results / pattern.format(object=name)) for name in OBJECTS]
-
-
-@pytest.fixture
-def pipeline(tmp_path, config):
-    """A tiny results/ made by hand up to the sets, which topgrasp dataset makes from it."""
-    results, rng = tmp_path / "results", np.random.default_rng(0)
-    for name in OBJECTS:
-        write_object(results, name, rng)
-    pd.DataFrame({"object": list(OBJECTS), "source": ["bottles", "named"], "group": "small",
-                  "status": "ok", "reason": ""}).to_csv(results / "catalog.csv", index=False)
-    (results / "dataset").mkdir()
-    pd.DataFrame({"object": list(OBJECTS), "group": "small", "split": list(OBJECTS.values())}
-                 ).to_csv(results / "dataset" / "split.csv", index=False)
-    stage = json.dumps({"seed": 0, "labels": config["labels"], "sets": config["sets"]})
-    cli.main(["dataset", "--config", stage, "binarize", "--objects", *OBJECTS, "--robustness",
-              *files(results, "robustness/{object}.parquet"),
-              "--out", str(results / "dataset" / "labels.parquet")])
-    cli.main(["dataset", "--config", stage, "sets", "--objects", *OBJECTS,
-              "--labels", str(results / "dataset" / "labels.parquet"),
-              "--split", str(results / "dataset" / "split.csv"),
-              "--index", *files(results, "templates/{object}.parquet"),
-              "--templates", *files(results, "templates/{object}.npz"),
-              "--arrays", *parts(results, "npy"), "--indexes", *parts(results, "parquet"),
-              "--stats", str(results / "dataset" / "stats.csv")])
-    return results
+    return object_files(results, pattern, OBJECTS)
 
 
 def parts(results, suffix):
-    return [str(results / "dataset" / f"{group}_{split}.{suffix}") for group, split in PARTS]
+    return part_files(results, suffix, folds=1)
 
 
 def build(results, config, out):
@@ -246,5 +196,5 @@ def test_training_from_the_smoke_release_gives_the_train_jobs_scores(smoke_runs,
     result = train_and_score(methods.get("forest"), group, standoff, seed, splits["train"],
                              splits["test"], training, training["device"])
     kept = pd.read_parquet(smoke_runs[0] / "results" / "scores" / "forest" /
-                           f"{group}_standoff{standoff}_seed{seed}.parquet")
+                           f"{group}_standoff{standoff}_fold0_seed{seed}.parquet")
     pd.testing.assert_frame_equal(result.scores.reset_index(drop=True), kept)

@@ -38,10 +38,10 @@ def test_jobs_cost_their_wall_seconds_and_training_is_projected_per_method(tmp_p
     # cnn: 2 passes, 2 folds: a group of 640 rows makes 2·ceil(2·320/64) + ceil(2·640/64) = 40
     # steps, one of 1280 rows 80; its jobs cost 5 s + 0.5 s a step.
     write_stats(tmp_path, {"bottles": 640, "small": 1280, "medium": 640, "large": 640})
-    write_benchmark(tmp_path / "benchmarks" / "train" / "cnn_small_standoff0_seed0.tsv", 45, 1)
-    write_benchmark(tmp_path / "benchmarks" / "train" / "cnn_bottles_standoff0_seed0.tsv", 25, 1)
-    write_benchmark(tmp_path / "benchmarks" / "train" / "lambdarank_small_standoff0_seed0.tsv",
-                    10, 1)
+    train = tmp_path / "benchmarks" / "train"
+    write_benchmark(train / "cnn_small_standoff0_fold0_seed0.tsv", 45, 1)
+    write_benchmark(train / "cnn_bottles_standoff0_fold0_seed0.tsv", 25, 1)
+    write_benchmark(train / "lambdarank_small_standoff0_fold0_seed0.tsv", 10, 1)
     assert scale_model.training_work(config, "cnn", 640) == 40
     assert scale_model.training_work(config, "lambdarank", 640) == 640
     table, _, _, _ = scale_model.project(tmp_path, config, config, {"simulate": 2.0},

@@ -89,8 +89,9 @@ def test_each_trained_model_is_logged_in_its_training_run(user_run):
     trained = [p for p in (user_run / "models").glob("*/*.model") if p.stat().st_size > 0]
     assert len(trained) >= 2
     for path in trained:
-        group, standoff, seed = re.fullmatch(r"(\w+)_standoff(\d)_seed(\d+)", path.stem).groups()
-        run = runs[f"train/{path.parent.name}/{group}/{standoff}/{seed}"]
+        group, standoff, seed = re.fullmatch(r"(\w+)_standoff(\d)_fold0_seed(\d+)",
+                                          path.stem).groups()
+        run = runs[f"train/{path.parent.name}/{group}/{standoff}/0/{seed}"]
         assert logged[run] == 1, path.name
     assert sum(logged.values()) == len(trained)
 
@@ -105,7 +106,7 @@ def test_the_second_standoff_is_trained_executed_and_reported(user_run):
     executed = pd.read_csv(user_run / "execution.csv")
     assert set(executed["standoff"]) == {0, 1}
     assert "stand-off 1" in (user_run / "execution_table.md").read_text()
-    assert list((user_run / "models" / "ranking").glob("*_standoff1_seed0.model"))
+    assert list((user_run / "models" / "ranking").glob("*_standoff1_fold0_seed0.model"))
 
 
 @pytest.mark.slow

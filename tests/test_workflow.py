@@ -124,7 +124,7 @@ def test_smoke_run_logs_exactly_one_child_run_per_job(smoke_runs):
     evaluate = by_name["evaluate"].data.metrics
     assert {"top1/ranking/small/standoff0", "top1/ranking/small/standoff0/low",
             "precision_at_5/forest/large/standoff0/high"} <= set(evaluate)
-    train = by_name["train/ranking/small/0/0"].data
+    train = by_name["train/ranking/small/0/0/0"].data
     assert {"tau", "cv_top1"} <= set(train.metrics) and "seed" not in train.metrics
     assert train.params["seed"] == "0" and train.params["standoff"] == "0"
     # The invocation's parent run holds the headline numbers, to compare invocations.
@@ -200,16 +200,17 @@ def test_summary_page_holds_the_numbers_of_the_csv_tables(smoke_runs):
 @pytest.mark.slow
 def test_kept_scores_cover_every_hypothesis_and_evaluate_recomputes_tau(smoke_runs):
     results = smoke_runs[0] / "results"
-    scores = pd.read_parquet(results / "scores" / "ranking" / "small_standoff0_seed0.parquet")
+    scores = pd.read_parquet(results / "scores" / "ranking" / "small_standoff0_fold0_seed0.parquet")
     for split in ("train", "test"):
         index = pd.read_parquet(results / "dataset" / f"small_{split}.parquet")
         mine = scores[scores["split"] == split]
         assert mine["set"].tolist() == index["set"].tolist()
         assert mine["y"].tolist() == index["y0"].tolist()
         assert np.allclose(mine["p"], index["p0"], equal_nan=True)
-    assert (scores.loc[scores["split"] == "test", "fold"] == -1).all()
+    assert (scores.loc[scores["split"] == "test", "cv_fold"] == -1).all()
+    assert (scores["fold"] == 0).all()  # one fold: the split's
     model_tau = json.loads((results / "metrics" / "ranking" /
-                            "small_standoff0_seed0.json").read_text())["tau"]
+                            "small_standoff0_fold0_seed0.json").read_text())["tau"]
     sets = pd.read_parquet(results / "evaluation" / "sets.parquet")
     mine = sets[(sets["method"] == "ranking") & (sets["group"] == "small")
                 & (sets["standoff"] == 0)]
@@ -247,6 +248,15 @@ def test_label_threshold_reruns_binarize_onward_never_the_simulation(smoke_runs)
     rerun = jobs_to_run(smoke_runs[0], labels={"threshold": 0.5})
     assert set(rerun) == {"binarize", "split", "sets", "train", "evaluate", "execute",
                           "execute_references", "closed_loop", "report", "all"}
+
+
+@pytest.mark.slow
+def test_folds_rerun_split_onward_never_the_simulation_or_templates(smoke_runs):
+    rerun = jobs_to_run(smoke_runs[0], split={"folds": 3})
+    assert set(rerun) == {"split", "sets", "train", "evaluate", "execute",
+                          "execute_references", "closed_loop", "report", "all"}
+    jobs = len(methods.registry()) * 4 * 3  # every installed method × groups × folds
+    assert rerun["train"] == rerun["execute"] == jobs and rerun["closed_loop"] == 4 * 3
 
 
 @pytest.mark.slow

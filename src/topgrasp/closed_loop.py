@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from topgrasp import io, model_archive
+from topgrasp.dataset import fold_parts
 from topgrasp.execute import perturbed_trials, success_metrics
 from topgrasp.grasps import POSE_COLUMNS, Grasp
 from topgrasp.predict import candidates, choose
@@ -28,8 +29,9 @@ from topgrasp.stage import Input, Output, Stage
 from topgrasp.streams import RANDOM_STREAM, TRIAL_STREAM, VIEWPOINT_STREAM
 from topgrasp.tracking import Logged
 
-COLUMNS = ["method", "group", "standoff", "seed", "set", "object", "view", "hypotheses",
-           "score", "tau", "predicted", *POSE_COLUMNS, "trials", *OUTCOMES, "success_rate"]
+COLUMNS = ["method", "group", "standoff", "fold", "seed", "set", "object", "view",
+           "hypotheses", "score", "tau", "predicted", *POSE_COLUMNS, "trials", *OUTCOMES,
+           "success_rate"]
 
 
 STAGE = Stage({
@@ -44,6 +46,7 @@ STAGE = Stage({
 def add_arguments(parser) -> None:
     parser.add_argument("--group", required=True)
     parser.add_argument("--standoff", type=int, choices=(0, 1), required=True)
+    parser.add_argument("--fold", type=int, default=0, help="the fold of split.folds")
     parser.add_argument("--seed", type=int, required=True, help="the training seed")
     parser.add_argument("--seeds", type=int, nargs="*", default=[], help="their own seeds")
 
@@ -129,7 +132,9 @@ def object_loop(name: str, mesh, seed: int, models: list, config: dict,
 
 def run(args) -> Logged:
     split = pd.read_csv(args.split)
-    test = set(split.loc[(split["split"] == "test") & (split["group"] == args.group), "object"])
+    _, test_part = fold_parts(args.fold, args.config["split"]["folds"])
+    test = set(split.loc[(split["split"] == test_part) & (split["group"] == args.group),
+                         "object"])
     models = []
     for path in args.models:
         try:
@@ -141,7 +146,8 @@ def run(args) -> Logged:
         for mesh, seed in zip(args.meshes, args.seeds, strict=True):
             if Path(mesh).name in test:
                 rows += object_loop(Path(mesh).name, mesh, seed, models, args.config)
-    keys = {"group": args.group, "standoff": args.standoff, "seed": args.seed}
+    keys = {"group": args.group, "standoff": args.standoff, "fold": args.fold,
+            "seed": args.seed}
     # The counts stay integers when a job has no row (a group without models or test objects).
     counts = dict.fromkeys(["view", "hypotheses", "trials", *OUTCOMES], "int64")
     table = pd.DataFrame(rows).assign(**keys).reindex(columns=COLUMNS).astype(counts)

@@ -2,14 +2,17 @@
 
 - binarize: y = +1 where p > threshold (paper: 0.9), else −1 (NaN p, no valid trial, is −1);
 - split: objects, never views, go to train or test within each group, seeded and stratified
-  by whether the object has any positive grasp;
+  by whether the object has any positive grasp; or, with `split.folds` = k > 1, into k folds
+  (every object a test object of exactly one fold, the others its training objects);
 - sets: a hypothesis set is the templates of one view of one object whose normal-to-view
   angle is at most `max_angle_deg`; each hypothesis carries the labels (y) and robustness
   (p) of its two stand-off grasps. Index kinds per set and stand-off (paper Sec. IV): I+ only
   positives, I− at least one negative, I+− both (a set in I+− is also in I−).
-Training input: one contiguous float16 array per (group, split), `{group}_{split}.npy`, read
-with one memory map, and a Parquet index `{group}_{split}.parquet` whose row k describes
-array row k."""
+Training input: one contiguous float16 array per (group, part), `{group}_{part}.npy`, read
+with one memory map, and a Parquet index `{group}_{part}.parquet` whose row k describes
+array row k. The parts are the split's names: `train` and `test` with one fold, `fold0` ..
+`fold{k-1}` with k (fold f's job trains on the other folds' parts and tests on its own), so
+no template is stored twice."""
 
 import numpy as np
 import pandas as pd
@@ -22,16 +25,38 @@ from topgrasp.tracking import Logged
 SPLITS = ("train", "test")
 
 
+def part_names(folds: int) -> list[str]:
+    """The split's names of a (group's) objects: train / test, or one per fold."""
+    return list(SPLITS) if folds == 1 else [f"fold{f}" for f in range(folds)]
+
+
+def fold_parts(fold: int, folds: int) -> tuple[list[str], str]:
+    """(the parts fold `fold` trains on, the part it tests on)."""
+    if folds == 1:
+        return ["train"], "test"
+    names = part_names(folds)
+    return [n for n in names if n != names[fold]], names[fold]
+
+
+def parts(folds: int) -> list[tuple[str, str]]:
+    """The (group, part) of the training input, in the order the sets rule names them."""
+    return [(group, name) for group in GROUPS for name in part_names(folds)]
+
+
 def binarize(labels: pd.DataFrame, threshold: float) -> pd.Series:
     return pd.Series(np.where(labels["p"] > threshold, 1, -1), index=labels.index,
                      dtype=np.int8, name="y")
 
 
-def split_objects(objects: pd.DataFrame, test_fraction: float, seed: int) -> pd.DataFrame:
-    """Assign each object (columns object, group, has_positive) to train or test.
+def split_objects(objects: pd.DataFrame, test_fraction: float, seed: int,
+                  folds: int = 1) -> pd.DataFrame:
+    """Assign each object (columns object, group, has_positive) to train or test, or with
+    `folds` > 1 to one of the folds (fold_objects).
 
     Within each (group, has_positive) stratum a seeded permutation sends round(fraction · n)
     objects to test; a group with at least two objects always keeps one in each split."""
+    if folds > 1:
+        return fold_objects(objects, folds, seed)
     rng = np.random.default_rng(seed)
     table = objects.sort_values("object").reset_index(drop=True)
     table["split"] = "train"
@@ -46,6 +71,27 @@ def split_objects(objects: pd.DataFrame, test_fraction: float, seed: int) -> pd.
         if len(in_group) >= 2 and splits.nunique() == 1:  # tiny group: force one each way
             table.loc[in_group[rng.integers(len(in_group))],
                       "split"] = "test" if splits.iloc[0] == "train" else "train"
+    return table[["object", "group", "split"]]
+
+
+def fold_objects(objects: pd.DataFrame, folds: int, seed: int) -> pd.DataFrame:
+    """Deal each group's objects into `folds` folds (split `fold0` ...): a seeded permutation
+    of each (group, has_positive) stratum, dealt round-robin on from where the previous
+    stratum stopped, so a group's folds differ by at most one object and its objects with and
+    without a positive spread evenly. A group with fewer objects than folds leaves folds
+    without test objects."""
+    rng = np.random.default_rng(seed)
+    table = objects.sort_values("object").reset_index(drop=True)
+    names = part_names(folds)
+    table["split"] = ""
+    for group in GROUPS:
+        in_group = table.index[table["group"] == group]
+        dealt = 0
+        for positive in (True, False):
+            stratum = in_group[table.loc[in_group, "has_positive"] == positive]
+            for i in rng.permutation(len(stratum)):
+                table.loc[stratum[i], "split"] = names[dealt % folds]
+                dealt += 1
     return table[["object", "group", "split"]]
 
 
@@ -84,10 +130,6 @@ def statistics(table: pd.DataFrame, group: str, split: str, objects: int) -> dic
     }
 
 
-# The (group, split) parts of the training input, in the order the sets rule names them.
-PARTS = [(group, split) for group in GROUPS for split in SPLITS]
-
-
 STEPS = {
     "binarize": Stage(help="labels with y from p", files={
         "robustness": Input("robustness parquet of each object, in the order of --objects",
@@ -105,7 +147,7 @@ STEPS = {
         "index": Input("templates index of each object, in the order of --objects", many=True),
         "templates": Input("templates npz of each object, in the order of --objects",
                            many=True),
-        "arrays": Output(f"template arrays (.npy), one per (group, split) in {PARTS}",
+        "arrays": Output("template arrays (.npy), one per (group, part) of parts(split.folds)",
                          many=True),
         "indexes": Output("their indexes (Parquet), in the same order", many=True),
         "stats": Output("statistics CSV", artifact=True),
@@ -142,7 +184,7 @@ def write_split(args) -> Logged:
     objects = catalog[["object", "group"]].assign(
         has_positive=catalog["object"].map(positive).fillna(False).astype(bool))
     split = args.config["split"]
-    table = split_objects(objects, split["test_fraction"], args.config["seed"])
+    table = split_objects(objects, split["test_fraction"], args.config["seed"], split["folds"])
     io.write_csv(args.out, table)
     counts = table.groupby(["group", "split"]).size()
     return Logged(metrics={f"{group}/{name}/objects": n
@@ -155,8 +197,8 @@ def write_sets(args) -> Logged:
     split = io.read_csv(args.split).set_index("object")
     files = list(zip(args.objects, args.index, args.templates, strict=True))
     rows = []
-    for (group, name), array_path, index_path in zip(PARTS, args.arrays, args.indexes,
-                                                     strict=True):
+    for (group, name), array_path, index_path in zip(parts(args.config["split"]["folds"]),
+                                                     args.arrays, args.indexes, strict=True):
         objects = split.index[(split["group"] == group) & (split["split"] == name)]
         tables, arrays = [], []
         for obj, index, templates in files:

@@ -9,7 +9,9 @@ predicted negative and the set has no positive at all. Top-1 accuracy = correct 
 Beside top-1, per test set: top-1 on the sets that hold a positive, the robustness p of the
 top-ranked grasp (with the set's best p, an oracle, and its mean p, a random pick), and
 precision@k (the share of positives among the k top-ranked). Each metric is a mean over sets,
-averaged over seeds, with a bootstrap interval over test objects (topgrasp.intervals).
+averaged over seeds, with a bootstrap interval over test objects (topgrasp.intervals); with
+folds (split.folds), over the pooled out-of-fold test sets (every object once per seed), the
+interval resampling the folds and then their objects (evaluation.resample_folds).
 
 The decision diagnostics take the τ decision apart from the pick: the share of sets predicted
 positive; top-1 at the τ best on the test sets themselves (an upper bound, not a result);
@@ -20,6 +22,7 @@ docs/learning.md defines every column."""
 
 import functools
 import json
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -164,23 +167,37 @@ def score_file_sets(scores: pd.DataFrame, max_k: int) -> pd.DataFrame:
     if not parts:
         return pd.DataFrame()
     first = scores.iloc[0]
-    keys = {key: first[key] for key in ("method", "group", "standoff", "seed")}
+    keys = {key: first[key] for key in ("method", "group", "standoff", "fold", "seed")}
     return pd.concat(parts, ignore_index=True).assign(**keys, tau=tau)
 
 
 SUMMARY_COLUMNS = ["group", "standoff", "method", "metric", "value", "low", "high", "seeds",
-                   "objects", "sets"]
+                   "folds", "objects", "sets"]
 
 
 def metric_names(max_k: int) -> list[str]:
     return [*SET_METRICS, *(f"precision_at_{k}" for k in range(1, max_k + 1))]
 
 
+def resample_weights(part: pd.DataFrame, objects: np.ndarray, settings: dict, seed: int):
+    """The bootstrap's (resamples, objects) weights for per-set rows `part` of one group:
+    folds, then objects (intervals.fold_object_weights) where each object lies in one fold
+    (test sets) and evaluation.resample_folds is on; else objects alone (as for training
+    sets, whose objects lie in several folds' training data)."""
+    if settings.get("resample_folds", True) and "fold" in part:
+        by_object = part.groupby("object")["fold"]
+        if (by_object.nunique() == 1).all():
+            object_fold = by_object.first().reindex(objects).to_numpy()
+            return intervals.fold_object_weights(object_fold, settings["bootstrap"], seed)
+    return intervals.object_weights(len(objects), settings["bootstrap"], seed)
+
+
 def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed: int,
                       statistics: dict | None = None):
     """Per (group, stand-off, method, metric) of per-set rows `test` (columns group, standoff,
-    method, seed, set, object and `names`): the mean over seeds and its bootstrap interval
-    over the group's objects, the same resampled objects for every method. `statistics`:
+    method, seed, set, object, fold and `names`): the mean over seeds and its bootstrap
+    interval over the group's objects (resample_weights), the same resampled objects for every
+    method. `statistics`:
     further metrics that are not a mean of one column, name -> f(sets, objects, weights) ->
     (value, resampled), as intervals.seed_mean. Returns the rows (SUMMARY_COLUMNS) and, per
     (group, stand-off), {(method, metric): (value, resampled)}."""
@@ -189,7 +206,7 @@ def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed
     summary, samples_of = [], {}
     for (group, standoff), part in test.groupby(["group", "standoff"], sort=True):
         objects = np.sort(part["object"].unique())
-        weights = intervals.object_weights(len(objects), settings["bootstrap"], seed)
+        weights = resample_weights(part, objects, settings, seed)
         samples = samples_of[group, standoff] = {}
         for method, mine in part.groupby("method", sort=True):
             for name, measure in measures.items():
@@ -198,7 +215,9 @@ def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed
                 low, high = intervals.percentile_interval(resampled, settings["confidence"])
                 summary.append({"group": group, "standoff": standoff, "method": method,
                                 "metric": name, "value": point, "low": low, "high": high,
-                                "seeds": mine["seed"].nunique(), "objects": len(objects),
+                                "seeds": mine["seed"].nunique(),
+                                "folds": mine["fold"].nunique() if "fold" in mine else 1,
+                                "objects": len(objects),
                                 "sets": mine["set"].nunique()})
     return pd.DataFrame(summary, columns=SUMMARY_COLUMNS), samples_of
 
@@ -211,14 +230,20 @@ def column_mean(column: str, sets: pd.DataFrame, objects, weights):
 def decision_auroc(sets: pd.DataFrame, objects: np.ndarray, weights: np.ndarray):
     """The AUROC of the top score between the sets whose top pick is positive and the sets
     without a positive (sets whose pick misses an existing positive are left out), the mean
-    over seeds: (value, resampled), over the same resampled objects as every other metric."""
+    over folds and seeds: (value, resampled), over the same resampled objects as every other
+    metric."""
     points, resampled = [], []
-    for _, one in sets.groupby("seed", sort=True):
-        point, again = intervals.resampled_auroc(
+    for _, seed in sets.groupby("seed", sort=True):
+        # Scores of different folds' models are not on one scale: an AUROC per fold, then
+        # their mean (where a resample draws no positive or no negative of a fold, the others').
+        folds = [intervals.resampled_auroc(
             one["top_score"].to_numpy(float), np.searchsorted(objects, one["object"].to_numpy()),
             one["top_y"].to_numpy() > 0, one["has_positive"].to_numpy() == 0, weights)
-        points.append(point)
-        resampled.append(again)
+            for _, one in seed.groupby("fold" if "fold" in seed else np.zeros(len(seed)))]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all NaN: stays NaN
+            points.append(np.nanmean([point for point, _ in folds]))
+            resampled.append(np.nanmean([again for _, again in folds], axis=0))
     return float(np.mean(points)), np.mean(resampled, axis=0)
 
 
@@ -233,6 +258,10 @@ def summarize(sets: pd.DataFrame, settings: dict, seed: int):
                                             settings, seed, {"decision_auroc": decision_auroc})
     cv_top1 = summarize_metrics(sets[sets["split"] == "train"], ["top1"], settings, seed)[0]
     summary = pd.concat([summary, cv_top1.assign(metric="cv_top1")], ignore_index=True)
+    # The same differences over the pooled test objects alone, side by side (with one fold
+    # the same interval).
+    _, objects_only = summarize_metrics(test, list(PROTOCOLS.values()),
+                                        {**settings, "resample_folds": False}, seed)
     differences = []
     for (group, standoff), samples in samples_of.items():
         for protocol, baseline_metric in PROTOCOLS.items():
@@ -243,15 +272,24 @@ def summarize(sets: pd.DataFrame, settings: dict, seed: int):
                 difference, low, high = paired_difference(
                     samples[OURS, "top1"], samples[best, baseline_metric],
                     settings["confidence"])
+                pooled = objects_only[group, standoff]
+                _, low_objects, high_objects = paired_difference(
+                    pooled[OURS, "top1"], pooled[best, baseline_metric],
+                    settings["confidence"])
                 differences.append({"group": group, "standoff": standoff, "method": OURS,
                                     "baseline": best, "protocol": protocol,
                                     "difference": difference, "low": low, "high": high,
-                                    "verdict": verdict(low, high)})
+                                    "verdict": verdict(low, high),
+                                    "low_objects": low_objects, "high_objects": high_objects,
+                                    "verdict_objects": verdict(low_objects, high_objects)})
     return summary, pd.DataFrame(differences, columns=DIFFERENCE_COLUMNS)
 
 
+# low, high, verdict: the configured interval (folds then objects, with folds); *_objects:
+# the interval over the pooled test objects alone (the single split's).
 DIFFERENCE_COLUMNS = ["group", "standoff", "method", "baseline", "protocol", "difference",
-                      "low", "high", "verdict"]
+                      "low", "high", "verdict", "low_objects", "high_objects",
+                      "verdict_objects"]
 
 
 def paired_table(test: pd.DataFrame, pairs: list[tuple], settings: dict,
@@ -312,8 +350,8 @@ def run(args) -> tracking.Logged:
     settings = args.config["evaluation"]
     tables = [score_file_sets(pd.read_parquet(path), settings["precision_at"])
               for path in args.scores]
-    empty = pd.DataFrame(columns=["method", "group", "standoff", "seed", "split", "set",
-                                  "object"])  # no group had training data
+    empty = pd.DataFrame(columns=["method", "group", "standoff", "fold", "seed", "split",
+                                  "set", "object"])  # no group had training data
     sets = pd.concat([t for t in tables if len(t)] or [empty], ignore_index=True)
     summary, differences = summarize(sets, settings, args.config["seed"])
     io.write_parquet(args.sets, sets)

@@ -29,14 +29,15 @@ from topgrasp.tracking import Logged
 
 REFERENCES = ("oracle", "random")
 PICK_COLUMNS = ["set", "object", "grasp_id", "predicted"]
-COLUMNS = ["method", "group", "standoff", "seed", "set", "object", "grasp_id", "predicted",
-           "trials", *OUTCOMES, "success_rate"]
+COLUMNS = ["method", "group", "standoff", "fold", "seed", "set", "object", "grasp_id",
+           "predicted", "trials", *OUTCOMES, "success_rate"]
 
 
 # Either --scores (the execute rule) or --test-index (execute_references).
 STAGE = Stage({
     "scores": Input("one training job's kept scores: execute its picks", optional=True),
-    "test_index": Input("a group's test index: execute the references", optional=True),
+    "test_index": Input("a group's test index (of the fold): execute the references",
+                        optional=True),
     "meshes": Input("the mesh folders (results/meshes/{object}) of the group's objects",
                     many=True, optional=True),
     "grasps": Input("their grasps parquet files", many=True, optional=True),
@@ -49,6 +50,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, default=-1, help="the job's seed (with --scores)")
     parser.add_argument("--group", required=True)
     parser.add_argument("--standoff", type=int, choices=(0, 1), required=True)
+    parser.add_argument("--fold", type=int, default=0, help="the fold of split.folds")
     parser.add_argument("--seeds", type=int, nargs="*", default=[], help="their own seeds")
 
 
@@ -117,7 +119,7 @@ def perturbed_trials(sim: GraspSimulator, grasp: Grasp, rng: np.random.Generator
 
 
 def executions(picks: pd.DataFrame, objects: dict, config: dict, **keys) -> pd.DataFrame:
-    """execute_picks of `picks`, with the job's keys (method, group, standoff, seed) as
+    """execute_picks of `picks`, with the job's keys (method, group, standoff, fold, seed) as
     columns (COLUMNS)."""
     return execute_picks(picks, objects, config).assign(**keys)[COLUMNS]
 
@@ -134,7 +136,7 @@ def run(args) -> Logged:
     if (args.scores is None) == (args.test_index is None):
         raise SystemExit("topgrasp execute: give one of --scores and --test-index")
     objects = read_objects(args)
-    keys = {"group": args.group, "standoff": args.standoff}
+    keys = {"group": args.group, "standoff": args.standoff, "fold": args.fold}
     if args.scores:
         table = executions(method_picks(pd.read_parquet(args.scores)), objects, args.config,
                            method=args.method, seed=args.seed, **keys)

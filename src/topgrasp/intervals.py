@@ -1,5 +1,7 @@
 """Bootstrap intervals over test objects (the sets of one object are not independent: an
-object is resampled with all its sets) and over all configured seeds.
+object is resampled with all its sets) and over all configured seeds; with folds
+(split.folds), over the folds too: a resample draws folds, then objects within each drawn
+fold (fold_object_weights), so the interval also covers another draw of training objects.
 
 A metric is a mean over sets. For one method, each seed's per-set values are summed per
 object; a resample draws the objects with replacement (multinomial counts, the same draws for
@@ -16,6 +18,26 @@ def object_weights(objects: int, samples: int, seed: int) -> np.ndarray:
         return np.zeros((samples, 0))
     rng = np.random.default_rng(seed)
     return rng.multinomial(objects, np.full(objects, 1 / objects), size=samples)
+
+
+def fold_object_weights(object_fold: np.ndarray, samples: int, seed: int) -> np.ndarray:
+    """(samples, objects) counts of a two-level resample: the folds drawn with replacement,
+    then, for each draw of a fold, its objects drawn anew with replacement. `object_fold`:
+    each object's fold. With one fold, exactly object_weights."""
+    folds = np.unique(object_fold)
+    if len(folds) <= 1:
+        return object_weights(len(object_fold), samples, seed)
+    rng = np.random.default_rng(seed)
+    fold_draws = rng.multinomial(len(folds), np.full(len(folds), 1 / len(folds)), size=samples)
+    weights = np.zeros((samples, len(object_fold)))
+    for column, fold in enumerate(folds):
+        members = np.flatnonzero(object_fold == fold)
+        for draw in range(fold_draws[:, column].max()):
+            drawn = fold_draws[:, column] > draw  # the resamples drawing this fold again
+            counts = rng.multinomial(len(members), np.full(len(members), 1 / len(members)),
+                                     size=samples)
+            weights[np.ix_(drawn, members)] += counts[drawn]
+    return weights
 
 
 def seed_mean(sets: pd.DataFrame, column: str, objects: np.ndarray, weights: np.ndarray):

@@ -30,7 +30,7 @@ import pandas as pd
 import yaml
 
 from topgrasp import io, release_card, release_data
-from topgrasp.dataset import PARTS
+from topgrasp.dataset import parts
 from topgrasp.stage import Input, Output, Stage
 from topgrasp.summary import CONFIGFILES_ENV
 from topgrasp.tracking import Logged, git_commit
@@ -49,8 +49,8 @@ SHARED_COLUMNS = ["object", "group", "split", "set", "view", "point_id", "roll_i
 
 STEPS = {
     "build": Stage(help="write a release folder from the pipeline's files", files={
-        "arrays": Input(f"the sets' template arrays (.npy), one per (group, split) in {PARTS}",
-                        many=True),
+        "arrays": Input("the sets' template arrays (.npy), one per (group, split) of "
+                        "dataset.parts(split.folds)", many=True),
         "indexes": Input("their indexes (Parquet), in the same order", many=True),
         # Per object, in the order of --objects:
         "meshes": Input("each object's folder from preprocess", many=True),
@@ -122,11 +122,11 @@ def hypothesis_rows(index: pd.DataFrame, grasps: pd.DataFrame, group: str,
 
 
 def write_shards(folder: Path, args, grasps: pd.DataFrame) -> list[dict]:
-    """hypotheses/ and templates/, one shard per (group, split) with rows; the manifest's
-    entry of each."""
+    """hypotheses/ and templates/, one shard per (group, split) with rows (the split a fold's
+    name with split.folds > 1); the manifest's entry of each."""
     shards = []
-    for (group, split), array_path, index_path in zip(PARTS, args.arrays, args.indexes,
-                                                      strict=True):
+    for (group, split), array_path, index_path in zip(parts(args.config["split"]["folds"]),
+                                                      args.arrays, args.indexes, strict=True):
         index = pd.read_parquet(index_path)
         if index.empty:  # a group without objects in this split: no shard
             continue

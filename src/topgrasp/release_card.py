@@ -27,7 +27,8 @@ LICENSES = {
 
 COLUMNS = [
     ("object, group, split", "the object (objects/{object}/), its group (bottles, small, "
-                             "medium, large) and split (train / test: by object, never view)"),
+                             "medium, large) and split (train / test, or with folds the "
+                             "object's fold: by object, never view)"),
     ("set", "the hypothesis set, `object/view`: the templates of one view of one object"),
     ("view", "the view it was seen in (0 … V−1)"),
     ("point_id, roll_id", "the contact point and the wrist roll of the grasp"),
@@ -127,7 +128,9 @@ def files(shards, folder: Path) -> str:
 
 def loading(name: str, shards: list) -> str:
     first = shards[0] if shards else {"hypotheses": "hypotheses/small-train.parquet",
-                                      "templates": "templates/small-train.npy"}
+                                      "templates": "templates/small-train.npy", "split": "train"}
+    # train / test, or with split.folds a name per fold: the splits this release has.
+    splits = tuple(dict.fromkeys(s["split"] for s in shards)) or ("train", "test")
     return f"""With pandas and NumPy alone:
 
 ```python
@@ -141,9 +144,9 @@ topgrasp is not installed), all shards or some, and as a torch Dataset:
 
 ```python
 from topgrasp.release_data import TemplateDataset, load, standoff_rows
-rows, templates = load("{name}", split="train")          # every group's training rows
+rows, templates = load("{name}", split="{first['split']}")  # every group's rows of a split
 hypotheses = standoff_rows(rows, standoff=0)             # grasp_id, y, p, ... of stand-off 0
-dataset = TemplateDataset("{name}", split="train", standoff=0)   # (3×H×W float32, y ±1)
+dataset = TemplateDataset("{name}", split="{first['split']}", standoff=0)  # (3×H×W float32, y ±1)
 ```
 
 With Hugging Face `datasets`, where it is installed (an optional reader, not needed; the rows
@@ -156,7 +159,7 @@ from datasets import load_dataset
 shards = json.load(open("{name}/manifest.json"))["shards"]
 rows = load_dataset("parquet", data_files={{
     split: [f"{name}/{{s['hypotheses']}}" for s in shards if s["split"] == split]
-    for split in ("train", "test")}})
+    for split in {splits!r}}})
 ```"""
 
 

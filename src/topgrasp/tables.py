@@ -74,10 +74,21 @@ def data_cell(found: dict, group: str, standoff: int, metric: str) -> str:
     return "n/a" if row is None else number(row.value, row.low, row.high)
 
 
+def test_statistics(stats: pd.DataFrame) -> pd.DataFrame:
+    """Per group, the data ratios of its test hypotheses (stats.csv): the test split's, or
+    with folds, of all the folds' parts together (every object is a test object once)."""
+    test = stats[stats["split"] == "test"]
+    if len(test) or not stats["split"].str.startswith("fold").any():
+        return test.set_index("group")
+    sums = stats.groupby("group")[["hypotheses", "positives", "positives_standoff1"]].sum()
+    return pd.DataFrame({"data_ratio": sums["positives"] / sums["hypotheses"],
+                         "data_ratio_standoff1": sums["positives_standoff1"] / sums["hypotheses"]})
+
+
 def table5(summary, differences, stats, standoff: int) -> pd.DataFrame:
     """The table as strings: rows data ratio, methods, difference, data rows; columns groups."""
     found = lookup(summary)
-    test = stats[stats["split"] == "test"].set_index("group")
+    test = test_statistics(stats)
     ratio_column = "data_ratio" if standoff == 0 else "data_ratio_standoff1"
     table = {"data ratio": {g: number(test[ratio_column].get(g, np.nan)) for g in GROUPS}}
     for method, row in ROWS.items():

@@ -22,17 +22,23 @@ from topgrasp.stage import Input, Output, Stage
 
 
 class Split:
-    """One (group, split) of the training input for one stand-off, from its templates array
-    and index (the sets stage's files): templates (memory-mapped float16), set ids 0..S-1,
-    labels ±1 and `rows` (object, set, grasp_id, y, p: what the kept scores carry), row for
-    row."""
+    """The training or test input of one job for one stand-off, from the templates arrays and
+    indexes of its parts (the sets stage's files: one part, or with folds every training
+    fold's): templates (float16, memory-mapped for one part), set ids 0..S-1, labels ±1 and
+    `rows` (object, set, grasp_id, y, p: what the kept scores carry), row for row."""
 
-    def __init__(self, templates_path, index_path, standoff: int):
-        index = pd.read_parquet(index_path)
+    def __init__(self, templates_paths, index_paths, standoff: int):
+        templates_paths, index_paths = np.atleast_1d(templates_paths, index_paths)
         columns = {"object": "object", "set": "set", f"grasp_id_{standoff}": "grasp_id",
                    f"y{standoff}": "y", f"p{standoff}": "p"}
-        self._fill(np.load(templates_path, mmap_mode="r"),
-                   index.reindex(columns=list(columns)).rename(columns=columns))
+        indexes = [pd.read_parquet(path).reindex(columns=list(columns)).rename(columns=columns)
+                   for path in index_paths]
+        arrays = [np.load(path, mmap_mode="r") for path in templates_paths]
+        if len(arrays) > 1:  # several folds: one array in memory (empty parts are 3×1×1)
+            arrays = [np.concatenate([a for a in arrays if len(a)] or arrays[:1])]
+            indexes = [pd.concat([i for i in indexes if len(i)] or indexes[:1],
+                                 ignore_index=True)]
+        self._fill(arrays[0], indexes[0])
 
     @classmethod
     def from_rows(cls, x, rows: pd.DataFrame) -> "Split":
@@ -87,12 +93,15 @@ def out_of_fold_scores(method, data: Split, training, seed, device):
     return scores, fold
 
 
-def kept_scores(data: Split, split: str, scores, fold) -> pd.DataFrame:
-    return data.rows.assign(split=split, score=np.asarray(scores, dtype=float), fold=fold)
+def kept_scores(data: Split, split: str, scores, cv_fold) -> pd.DataFrame:
+    return data.rows.assign(split=split, score=np.asarray(scores, dtype=float),
+                            cv_fold=cv_fold)
 
 
-SCORE_COLUMNS = ["method", "group", "standoff", "seed", "split", "set", "object", "grasp_id",
-                 "y", "p", "score", "fold"]
+# fold: the job's fold of split.folds; cv_fold: the cross-validation fold of a training
+# hypothesis's out-of-fold score (−1 for test hypotheses).
+SCORE_COLUMNS = ["method", "group", "standoff", "fold", "seed", "split", "set", "object",
+                 "grasp_id", "y", "p", "score", "cv_fold"]
 
 
 @dataclass
@@ -116,10 +125,11 @@ class TrainingResult:
 
 
 def train_and_score(method, group, standoff, seed, train: Split, test: Split, training,
-                    device) -> TrainingResult:
+                    device, fold: int = 0) -> TrainingResult:
     """One training job: the model, τ, sizes, timings, and the kept scores (out-of-fold scores
     of the training hypotheses, the final model's of the test ones)."""
-    keys = {"method": method.name, "group": group, "standoff": standoff, "seed": seed}
+    keys = {"method": method.name, "group": group, "standoff": standoff, "fold": fold,
+            "seed": seed}
     metrics = {**keys, "train_hypotheses": len(train), "test_hypotheses": len(test),
                "train_sets": int(len(np.unique(train.set_id))),
                "test_sets": int(len(np.unique(test.set_id))),
@@ -135,14 +145,14 @@ def train_and_score(method, group, standoff, seed, train: Split, test: Split, tr
         oof, oof_fold = out_of_fold_scores(method, train, settings, seed, device)
         oof_tau = choose_threshold(oof, train.set_id, train.y)
         trials.append({"candidate": tuning.label(override), "settings": settings,
-                       "scores": oof, "fold": oof_fold, "tau": oof_tau,
+                       "scores": oof, "cv_fold": oof_fold, "tau": oof_tau,
                        "cv_top1": top1_accuracy(oof, train.set_id, train.y, oof_tau)})
     best = max(trials, key=lambda trial: trial["cv_top1"])  # ties: the earlier candidate
-    chosen, train_scores, fold, tau = best["settings"], best["scores"], best["fold"], best["tau"]
+    chosen, train_scores, tau = best["settings"], best["scores"], best["tau"]
     if len(trials) > 1:
         metrics["tuned"] = best["candidate"]
     model, score, history = fit(method, train, chosen, seed, device, log=tracking.log_step)
-    scores = pd.concat([kept_scores(train, "train", train_scores, fold),
+    scores = pd.concat([kept_scores(train, "train", train_scores, best["cv_fold"]),
                         kept_scores(test, "test", score(np.asarray(test.x)), -1)],
                        ignore_index=True).assign(**keys)[SCORE_COLUMNS]
     tried = [{key: t[key] for key in ("candidate", "cv_top1", "tau")} for t in trials]
@@ -157,15 +167,18 @@ def add_arguments(parser) -> None:
     parser.add_argument("--method", required=True, help="a method of topgrasp.methods")
     parser.add_argument("--group", required=True)
     parser.add_argument("--standoff", type=int, choices=(0, 1), required=True)
+    parser.add_argument("--fold", type=int, default=0, help="the fold of split.folds")
     parser.add_argument("--seed", type=int, required=True)
     parser.add_argument("--threads", type=int, default=1)
 
 
 STAGE = Stage(live=True, files={
-    "train_templates": Input("the group's train templates array (.npy)"),
-    "train_index": Input("the group's train index (Parquet)"),
-    "test_templates": Input("the group's test templates array (.npy)"),
-    "test_index": Input("the group's test index (Parquet)"),
+    "train_templates": Input("the group's train templates arrays (.npy): the train part, or "
+                             "with folds every other fold's", many=True),
+    "train_index": Input("their indexes (Parquet), in the same order", many=True),
+    "test_templates": Input("the group's test templates array (.npy): the test part, or the "
+                            "fold's"),
+    "test_index": Input("its index (Parquet)"),
     "model": Output("model file"),
     "metrics": Output("metrics JSON", artifact=True),
     "history": Output("training history (.npz)"),
@@ -181,7 +194,7 @@ def model_info(metrics: dict, config: dict, training: dict, method) -> dict:
     """What a model file says about its model (topgrasp.model_archive): the job and τ (from
     the job's `metrics`), and the settings of its data and of its method (`training`: as
     trained, tuned or not)."""
-    keys = ("method", "group", "standoff", "seed", "tau", "template_shape")
+    keys = ("method", "group", "standoff", "fold", "seed", "tau", "template_shape")
     return {**{key: metrics[key] for key in keys},
             "settings": {**{key: config[key] for key in DATA_SETTINGS},
                          **{key: training[key] for key in method.config}}}
@@ -195,7 +208,7 @@ def run(args) -> tracking.Logged:
                    ((args.train_templates, args.train_index),
                     (args.test_templates, args.test_index)))
     result = train_and_score(method, args.group, args.standoff, args.seed, train, test,
-                             training, training["device"])
+                             training, training["device"], fold=args.fold)
     model, metrics = result.model, result.metrics
     io.write_parquet(args.scores, result.scores)
     model_archive.save(model, args.model,
@@ -204,7 +217,7 @@ def run(args) -> tracking.Logged:
     io.write_json(args.metrics, metrics)
     print(json.dumps(metrics, indent=2))
     keys = {"method": args.method, "group": args.group, "standoff": args.standoff,
-            "seed": args.seed}
+            "fold": args.fold, "seed": args.seed}
     example = np.zeros((1, 3, *metrics["template_shape"]), np.float32)
     return tracking.Logged(
         params={**keys, "device": training["device"],

@@ -7,7 +7,7 @@ import sys
 from snakemake.exceptions import WorkflowError
 
 from topgrasp import methods
-from topgrasp.dataset import SPLITS
+from topgrasp.dataset import fold_parts, parts
 from topgrasp.release import DATA_BLOCKS
 from topgrasp.train import DATA_SETTINGS
 from topgrasp.sources import GROUPS, ConfigError, list_objects
@@ -87,8 +87,22 @@ def source_mesh(wildcards):
 DATA_OUTPUTS = expand(
     ["results/views/{object}.npz", "results/robustness/{object}.parquet"], object=OBJECTS.index
 )
-DATASET_ARRAYS = expand("results/dataset/{group}_{split}.npy", group=GROUPS, split=SPLITS)
-DATASET_INDEXES = expand("results/dataset/{group}_{split}.parquet", group=GROUPS, split=SPLITS)
+# The training input, one array and index per (group, part): train / test, or a part per fold.
+FOLDS = config["split"]["folds"]
+DATASET_ARRAYS = [f"results/dataset/{group}_{part}.npy" for group, part in parts(FOLDS)]
+DATASET_INDEXES = [f"results/dataset/{group}_{part}.parquet" for group, part in parts(FOLDS)]
+
+
+def fold_files(which, suffix):
+    """The training input files (`suffix` .npy or .parquet) that the job's fold trains on
+    (`which` "train": a list, every other fold's) or tests on ("test")."""
+
+    def files(wildcards):
+        train, test = fold_parts(int(wildcards.fold), FOLDS)
+        names = train if which == "train" else [test]
+        return [f"results/dataset/{wildcards.group}_{name}{suffix}" for name in names]
+
+    return files
 
 
 def method_config(method):
@@ -105,33 +119,37 @@ def method_config(method):
     return json.dumps({"seed": config["seed"], **data, "training": own}, sort_keys=True)
 
 
-TRAINING_JOBS = "{method}/{group}_standoff{standoff}_seed{seed}"
+TRAINING_JOBS = "{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}"
 TRAINING = dict(
     method=METHODS,
     group=GROUPS,
     standoff=config["training"]["standoffs"],
+    fold=range(FOLDS),
     seed=config["training"]["seeds"],
 )
 TRAINING_SCORES = expand(f"results/scores/{TRAINING_JOBS}.parquet", **TRAINING)
 EXECUTIONS = [
     *expand(f"results/execution/{TRAINING_JOBS}.parquet", **TRAINING),
     *expand(
-        "results/execution/references/{group}_standoff{standoff}.parquet",
+        "results/execution/references/{group}_standoff{standoff}_fold{fold}.parquet",
         group=GROUPS,
         standoff=config["training"]["standoffs"],
+        fold=range(FOLDS),
     ),
 ]
 CLOSED_LOOPS = expand(
-    "results/closed_loop/{group}_standoff{standoff}_seed{seed}.parquet",
+    "results/closed_loop/{group}_standoff{standoff}_fold{fold}_seed{seed}.parquet",
     group=GROUPS,
     standoff=config["training"]["standoffs"],
+    fold=range(FOLDS),
     seed=config["training"]["seeds"],
 )
-# Fig. 6: ranking training of each group, first trained stand-off, first seed.
+# Fig. 6: ranking training of each group, first trained stand-off, first fold and seed.
 FIG6_HISTORIES = expand(
-    "results/metrics/ranking/{group}_standoff{standoff}_seed{seed}.npz",
+    "results/metrics/ranking/{group}_standoff{standoff}_fold{fold}_seed{seed}.npz",
     group=GROUPS,
     standoff=config["training"]["standoffs"][0],
+    fold=0,
     seed=config["training"]["seeds"][0],
 )
 TABLE5 = expand(

@@ -51,7 +51,7 @@ rule sets:
     conda:
         "../envs/topgrasp.yaml"
     params:
-        config=stage_config("sets"),
+        config=stage_config("sets", "split"),
         files=stage_files,
         objects=list(OBJECTS.index),
     shell:

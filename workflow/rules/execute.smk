@@ -1,5 +1,5 @@
 # The pick of every test set, tried again in physics (docs/execution.md): each training job's
-# picks, and per (group, stand-off) the oracle and random references.
+# picks, and per (group, stand-off, fold) the oracle and random references.
 rule execute:
     input:
         scores=f"results/scores/{TRAINING_JOBS}.parquet",
@@ -8,9 +8,9 @@ rule execute:
     output:
         out=f"results/execution/{TRAINING_JOBS}.parquet",
     log:
-        "logs/execute/{method}_{group}_standoff{standoff}_seed{seed}.log",
+        "logs/execute/{method}_{group}_standoff{standoff}_fold{fold}_seed{seed}.log",
     benchmark:
-        "results/benchmarks/execute/{method}_{group}_standoff{standoff}_seed{seed}.tsv"
+        "results/benchmarks/execute/{method}_{group}_standoff{standoff}_fold{fold}_seed{seed}.tsv"
     conda:
         "../envs/topgrasp.yaml"
     params:
@@ -21,22 +21,22 @@ rule execute:
     shell:
         "topgrasp execute --config {params.config:q} --rule execute"
         " --wildcards {params.wildcards:q} {params.files}"
-        " --method {wildcards.method} --seed {wildcards.seed}"
+        " --method {wildcards.method} --fold {wildcards.fold} --seed {wildcards.seed}"
         " --group {wildcards.group} --standoff {wildcards.standoff}"
         " --seeds {params.seeds} > {log:q} 2>&1"
 
 
 rule execute_references:
     input:
-        test_index="results/dataset/{group}_test.parquet",
+        test_index=fold_files("test", ".parquet"),
         meshes=group_files("results/meshes/{object}"),
         grasps=group_files("results/grasps/{object}.parquet"),
     output:
-        out="results/execution/references/{group}_standoff{standoff}.parquet",
+        out="results/execution/references/{group}_standoff{standoff}_fold{fold}.parquet",
     log:
-        "logs/execute/references_{group}_standoff{standoff}.log",
+        "logs/execute/references_{group}_standoff{standoff}_fold{fold}.log",
     benchmark:
-        "results/benchmarks/execute/references_{group}_standoff{standoff}.tsv"
+        "results/benchmarks/execute/references_{group}_standoff{standoff}_fold{fold}.tsv"
     conda:
         "../envs/topgrasp.yaml"
     params:
@@ -47,7 +47,7 @@ rule execute_references:
     shell:
         "topgrasp execute --config {params.config:q} --rule execute_references"
         " --wildcards {params.wildcards:q} {params.files}"
-        " --group {wildcards.group} --standoff {wildcards.standoff}"
+        " --group {wildcards.group} --standoff {wildcards.standoff} --fold {wildcards.fold}"
         " --seeds {params.seeds} > {log:q} 2>&1"
 
 
@@ -57,21 +57,28 @@ rule closed_loop:
     input:
         split="results/dataset/split.csv",
         models=expand(
-            "results/models/{method}/{{group}}_standoff{{standoff}}_seed{{seed}}.model",
+            "results/models/{method}/{{group}}_standoff{{standoff}}_fold{{fold}}_seed{{seed}}.model",
             method=METHODS,
         ),
         meshes=group_files("results/meshes/{object}"),
     output:
-        out="results/closed_loop/{group}_standoff{standoff}_seed{seed}.parquet",
+        out="results/closed_loop/{group}_standoff{standoff}_fold{fold}_seed{seed}.parquet",
     log:
-        "logs/closed_loop/{group}_standoff{standoff}_seed{seed}.log",
+        "logs/closed_loop/{group}_standoff{standoff}_fold{fold}_seed{seed}.log",
     benchmark:
-        "results/benchmarks/closed_loop/{group}_standoff{standoff}_seed{seed}.tsv"
+        "results/benchmarks/closed_loop/{group}_standoff{standoff}_fold{fold}_seed{seed}.tsv"
     conda:
         "../envs/topgrasp.yaml"
     params:
         config=stage_config(
-            "views", "camera", "noise", "gripper", "simulation", "execution", "closed_loop"
+            "views",
+            "camera",
+            "noise",
+            "gripper",
+            "simulation",
+            "execution",
+            "closed_loop",
+            "split",
         ),
         seeds=group_field("seed"),
         wildcards=job_wildcards,
@@ -79,5 +86,5 @@ rule closed_loop:
     shell:
         "topgrasp closed-loop --config {params.config:q} --rule closed_loop"
         " --wildcards {params.wildcards:q} {params.files}"
-        " --group {wildcards.group} --standoff {wildcards.standoff} --seed {wildcards.seed}"
-        " --seeds {params.seeds} > {log:q} 2>&1"
+        " --group {wildcards.group} --standoff {wildcards.standoff}"
+        " --fold {wildcards.fold} --seed {wildcards.seed} --seeds {params.seeds} > {log:q} 2>&1"

@@ -1,18 +1,18 @@
 rule train:
     input:
-        train_templates="results/dataset/{group}_train.npy",
-        train_index="results/dataset/{group}_train.parquet",
-        test_templates="results/dataset/{group}_test.npy",
-        test_index="results/dataset/{group}_test.parquet",
+        train_templates=fold_files("train", ".npy"),
+        train_index=fold_files("train", ".parquet"),
+        test_templates=fold_files("test", ".npy"),
+        test_index=fold_files("test", ".parquet"),
     output:
-        model="results/models/{method}/{group}_standoff{standoff}_seed{seed}.model",
-        metrics="results/metrics/{method}/{group}_standoff{standoff}_seed{seed}.json",
-        history="results/metrics/{method}/{group}_standoff{standoff}_seed{seed}.npz",
-        scores="results/scores/{method}/{group}_standoff{standoff}_seed{seed}.parquet",
+        model="results/models/{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}.model",
+        metrics="results/metrics/{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}.json",
+        history="results/metrics/{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}.npz",
+        scores="results/scores/{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}.parquet",
     log:
-        "logs/train/{method}_{group}_standoff{standoff}_seed{seed}.log",
+        "logs/train/{method}_{group}_standoff{standoff}_fold{fold}_seed{seed}.log",
     benchmark:
-        "results/benchmarks/train/{method}_{group}_standoff{standoff}_seed{seed}.tsv"
+        "results/benchmarks/train/{method}_{group}_standoff{standoff}_fold{fold}_seed{seed}.tsv"
     conda:
         "../envs/topgrasp.yaml"
     threads: config["training"]["threads"]
@@ -26,5 +26,6 @@ rule train:
     shell:
         "topgrasp train --config {params.config:q} --rule train"
         " --wildcards {params.wildcards:q} {params.files} --method {wildcards.method}"
-        " --group {wildcards.group} --standoff {wildcards.standoff} --seed {wildcards.seed}"
+        " --group {wildcards.group} --standoff {wildcards.standoff}"
+        " --fold {wildcards.fold} --seed {wildcards.seed}"
         " --threads {threads} > {log:q} 2>&1"

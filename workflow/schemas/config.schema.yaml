@@ -219,7 +219,9 @@ properties:
     description: Train / test split by object within each group.
     properties:
       test_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.3,
-                      description: Share of each group's objects that go to test (stratified).}
+                      description: "Share of each group's objects that go to test (stratified); with folds > 1 unused: every object is a test object once."}
+      folds: {type: integer, minimum: 1, default: 1,
+              description: "1: one train / test split by test_fraction. k > 1: each group's objects dealt into k folds (seeded, stratified as the split); training, evaluate, execute and the closed loop run once per fold, fold f's test objects are fold f's, so every object is scored once by the one model that never saw it."}
   sets:
     type: object
     additionalProperties: false
@@ -267,6 +269,8 @@ properties:
                   description: Bootstrap resamples of the test objects for every interval.}
       confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95,
                    description: Coverage of the intervals.}
+      resample_folds: {type: boolean, default: true,
+                       description: "With split.folds > 1, the intervals resample the folds and then the objects within each drawn fold (two levels: another draw of training and test objects); false: the objects of the pooled out-of-fold test sets only. One fold: the same either way."}
       precision_at: {type: integer, minimum: 1, default: 5,
                      description: "precision@k is reported for k = 1 .. this."}
   release:

@@ -113,10 +113,10 @@ def job(argv: list, out: Path, configfile: str) -> None:
 def method_config(config: dict, method: str) -> str:
     """The train rule's --config for `method` (workflow/rules/common.smk, method_config)."""
     from topgrasp import methods
-    from topgrasp.train import DATA_SETTINGS
+    from topgrasp.train import DATA_SETTINGS, JOB_SETTINGS
 
     training = config["training"]
-    keys = ["device", "threads", "cv_folds", *methods.get(method).config]
+    keys = [*JOB_SETTINGS, *methods.get(method).config]
     return json.dumps({"seed": config["seed"], **{k: config[k] for k in DATA_SETTINGS},
                        "training": {k: training[k] for k in keys}}, sort_keys=True)
 

@@ -260,6 +260,16 @@ def test_folds_rerun_split_onward_never_the_simulation_or_templates(smoke_runs):
 
 
 @pytest.mark.slow
+def test_training_label_flips_rerun_training_onward_never_binarize_or_sets(smoke_runs):
+    config = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
+    training = {**config["training"], "label_flips": {"rate": 0.1, "unit": "grasp"}}
+    rerun = jobs_to_run(smoke_runs[0], training=training)
+    jobs = len(methods.registry()) * 4  # every installed method × groups
+    assert rerun == Counter({"train": jobs, "execute": jobs, "closed_loop": 4, "evaluate": 1,
+                             "report": 1, "all": 1})
+
+
+@pytest.mark.slow
 def test_ranking_learning_rate_reruns_only_its_methods_training_and_the_tables(smoke_runs):
     config = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
     training = config["training"]

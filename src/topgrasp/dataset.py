@@ -18,8 +18,9 @@ import numpy as np
 import pandas as pd
 
 from topgrasp import io
-from topgrasp.sources import GROUPS
+from topgrasp.sources import GROUPS, object_seed
 from topgrasp.stage import Input, Output, Stage
+from topgrasp.streams import LABEL_FLIP_STREAM
 from topgrasp.tracking import Logged
 
 SPLITS = ("train", "test")
@@ -72,6 +73,24 @@ def split_objects(objects: pd.DataFrame, test_fraction: float, seed: int,
             table.loc[in_group[rng.integers(len(in_group))],
                       "split"] = "test" if splits.iloc[0] == "train" else "train"
     return table[["object", "group", "split"]]
+
+
+def flipped_rows(rows: pd.DataFrame, rate: float, unit: str, seed: int) -> np.ndarray:
+    """Which rows (columns object, set, grasp_id) of a training input get their label
+    flipped (training.label_flips): each template (`unit` "template": a grasp at one view) or
+    each grasp ("grasp": at every view together) with probability `rate`, drawn from
+    [object seed, LABEL_FLIP_STREAM, grasp id(, view)] (topgrasp.streams). So the same rows
+    flip for every method, fold and training seed, and a higher rate flips a superset."""
+    if rate == 0 or len(rows) == 0:
+        return np.zeros(len(rows), bool)
+    keys = pd.DataFrame({"object": rows["object"], "grasp_id": rows["grasp_id"].astype(int)})
+    if unit == "template":
+        keys["view"] = rows["set"].str.rsplit("/", n=1).str[1].astype(int)
+    unique = keys.drop_duplicates()
+    draws = [np.random.default_rng([object_seed(seed, key[0]), LABEL_FLIP_STREAM, *key[1:]])
+             .random() for key in unique.itertuples(index=False)]
+    chosen = unique.assign(flip=np.asarray(draws) < rate)
+    return keys.merge(chosen, how="left", on=list(keys.columns))["flip"].to_numpy(bool)
 
 
 def fold_objects(objects: pd.DataFrame, folds: int, seed: int) -> pd.DataFrame:

@@ -16,6 +16,9 @@ their draws never repeat the labels' numbers and each is reproducible on its own
     [object seed, TRIAL_STREAM, view]           closed loop: the trials of each model's grasp
                                                 at a view (every model meets the same ones)
     [object seed, RANDOM_STREAM, view]          closed loop: the `random` reference's grasp
+    [object seed, LABEL_FLIP_STREAM, grasp id, view]   train: whether a training template's
+                                                label is flipped (training.label_flips; per
+                                                grasp, without the view)
 
 A new draw takes a new id here: reusing one would correlate two draws that should not be."""
 
@@ -24,3 +27,4 @@ RANDOM_PICK_STREAM = 2
 VIEWPOINT_STREAM = 3
 TRIAL_STREAM = 4
 RANDOM_STREAM = 5
+LABEL_FLIP_STREAM = 6

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from topgrasp import io, methods, model_archive, tracking, tuning
+from topgrasp.dataset import flipped_rows
 from topgrasp.evaluate import choose_threshold, object_folds, top1_accuracy
 from topgrasp.stage import Input, Output, Stage
 
@@ -58,6 +59,12 @@ class Split:
     def __len__(self) -> int:
         return len(self.y)
 
+    def flip(self, flipped: np.ndarray) -> None:
+        """Negate the labels of the rows `flipped` (training.label_flips), marking them in
+        `rows` (column flipped)."""
+        self.y = np.where(flipped, -self.y, self.y)
+        self.rows = self.rows.assign(y=self.y, flipped=flipped)
+
     def subset(self, rows: np.ndarray) -> "Split":
         """The hypotheses `rows` (in order), their templates read into memory."""
         part = object.__new__(Split)
@@ -94,14 +101,16 @@ def out_of_fold_scores(method, data: Split, training, seed, device):
 
 
 def kept_scores(data: Split, split: str, scores, cv_fold) -> pd.DataFrame:
+    flipped = data.rows["flipped"] if "flipped" in data.rows else False
     return data.rows.assign(split=split, score=np.asarray(scores, dtype=float),
-                            cv_fold=cv_fold)
+                            cv_fold=cv_fold, flipped=flipped)
 
 
 # fold: the job's fold of split.folds; cv_fold: the cross-validation fold of a training
-# hypothesis's out-of-fold score (−1 for test hypotheses).
+# hypothesis's out-of-fold score (−1 for test hypotheses); flipped: a training label flipped
+# by training.label_flips (y is the flipped label, what training and τ saw).
 SCORE_COLUMNS = ["method", "group", "standoff", "fold", "seed", "split", "set", "object",
-                 "grasp_id", "y", "p", "score", "cv_fold"]
+                 "grasp_id", "y", "p", "score", "cv_fold", "flipped"]
 
 
 @dataclass
@@ -131,6 +140,8 @@ def train_and_score(method, group, standoff, seed, train: Split, test: Split, tr
     keys = {"method": method.name, "group": group, "standoff": standoff, "fold": fold,
             "seed": seed}
     metrics = {**keys, "train_hypotheses": len(train), "test_hypotheses": len(test),
+               "flipped_labels": int(train.rows["flipped"].sum()) if "flipped" in train.rows
+               else 0,
                "train_sets": int(len(np.unique(train.set_id))),
                "test_sets": int(len(np.unique(test.set_id))),
                "template_shape": list(train.x.shape[2:])}
@@ -186,6 +197,8 @@ STAGE = Stage(live=True, files={
 })
 
 
+# The training block's keys every method's job reads (beside the method's own blocks).
+JOB_SETTINGS = ("device", "threads", "cv_folds", "label_flips")
 # Settings that made a model's training data: topgrasp predict extracts templates with them.
 DATA_SETTINGS = ("camera", "views", "grasps", "templates", "sets")
 
@@ -207,6 +220,8 @@ def run(args) -> tracking.Logged:
     train, test = (Split(templates, index, args.standoff) for templates, index in
                    ((args.train_templates, args.train_index),
                     (args.test_templates, args.test_index)))
+    flips = training["label_flips"]  # the training labels only, never the test ones
+    train.flip(flipped_rows(train.rows, flips["rate"], flips["unit"], args.config["seed"]))
     result = train_and_score(method, args.group, args.standoff, args.seed, train, test,
                              training, training["device"], fold=args.fold)
     model, metrics = result.model, result.metrics

@@ -9,7 +9,7 @@ from snakemake.exceptions import WorkflowError
 from topgrasp import methods
 from topgrasp.dataset import fold_parts, parts
 from topgrasp.release import DATA_BLOCKS
-from topgrasp.train import DATA_SETTINGS
+from topgrasp.train import DATA_SETTINGS, JOB_SETTINGS
 from topgrasp.sources import GROUPS, ConfigError, list_objects
 from topgrasp.tracking import config_hash
 
@@ -109,7 +109,7 @@ def method_config(method):
     """A training method's slice of the config: changing one method's settings reruns only
     that method's jobs (and the tables)."""
     training = config["training"]
-    keys = ["device", "threads", "cv_folds", *REGISTRY[method].config]
+    keys = [*JOB_SETTINGS, *REGISTRY[method].config]
     own = {k: training[k] for k in keys}
     grid = (training["tune"] or {}).get(method)
     if grid:  # its tuning grid, if it has one (training.tune)

@@ -324,6 +324,15 @@ properties:
       device: {type: string, enum: [auto, cpu, cuda], default: auto,
                description: "auto: CUDA when a GPU is present, else CPU."}
       threads: {type: integer, minimum: 1, default: 1, description: Threads per training job.}
+      label_flips:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "Label noise in the training labels only (the regime study): each training template's label, or each grasp's at every view together, is flipped with probability `rate`, the same rows for every method, fold and training seed (a higher rate flips a superset); test labels are never touched. The kept scores mark the flipped rows (`flipped`)."
+        properties:
+          rate: {type: number, minimum: 0, maximum: 0.5, default: 0, description: "Probability of a flip; 0: none."}
+          unit: {type: string, enum: [template, grasp], default: template,
+                 description: "template: each (grasp, view) on its own; grasp: every view of a grasp together."}
       cv_folds: {type: integer, minimum: 2, default: 3,
                  description: "Folds (by object, training objects only) for choosing the threshold tau."}
       cnn:

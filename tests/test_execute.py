@@ -159,4 +159,5 @@ def test_every_random_stream_has_its_own_id():
     from topgrasp import streams
 
     ids = {name: value for name, value in vars(streams).items() if name.endswith("_STREAM")}
-    assert len(ids) == 5 and len(set(ids.values())) == len(ids) and 0 not in ids.values()
+    assert len(ids) >= 6 and len(set(ids.values())) == len(ids) and 0 not in ids.values()
+    assert all(name in streams.__doc__ for name in ids)  # each listed with its key

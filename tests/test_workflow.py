@@ -118,8 +118,8 @@ def test_smoke_run_logs_exactly_one_child_run_per_job(smoke_runs):
     assert [a.path for a in client.list_artifacts(sets.info.run_id)] == ["stats.csv"]
     # rules; methods x groups (stand-off 0 alone)
     assert len(jobs) == 15 and jobs["train"] == jobs["execute"] == len(methods.registry()) * 4
-    assert by_name["execute/ranking/small/0/0"].data.metrics["trials"] > 0
-    assert "success_rate/random" in by_name["closed_loop/small/0/0"].data.metrics
+    assert by_name["execute/ranking/small/0/0/0"].data.metrics["trials"] > 0
+    assert "success_rate/random" in by_name["closed_loop/small/0/0/0"].data.metrics
     assert "executed/ranking/small/standoff0" in parents[0].data.metrics
     evaluate = by_name["evaluate"].data.metrics
     assert {"top1/ranking/small/standoff0", "top1/ranking/small/standoff0/low",

@@ -41,6 +41,7 @@ STAGES = {
     "closed-loop": "closed_loop",
     "report": "report",
     "release": "release",
+    "regimes": "regimes",
     "predict": "predict",
 }
 

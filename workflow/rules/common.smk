@@ -1,10 +1,13 @@
 # Helpers for all stages: the object table and each stage's slice of the config.
+import copy
 import json
 import os
 import shlex
 import sys
 
+import pandas as pd
 from snakemake.exceptions import WorkflowError
+from snakemake.utils import Paramspace
 
 from topgrasp import methods
 from topgrasp.dataset import fold_parts, parts
@@ -26,11 +29,13 @@ except (ConfigError, methods.MethodError) as error:
     raise WorkflowError(f"config error: {error}") from None
 
 
-def stage_config(*keys):
-    """The config keys a stage reads (plus the seed), as JSON for `topgrasp STAGE --config`.
+def stage_config(*keys, of=None):
+    """The config keys a stage reads (plus the seed), as JSON for `topgrasp STAGE --config`,
+    of `config` or of another (a regime's, regimes.smk).
 
     Passed as a param, so Snakemake reruns a stage exactly when one of its keys changes."""
-    return json.dumps({"seed": config["seed"], **{k: config[k] for k in keys}}, sort_keys=True)
+    of = of or config
+    return json.dumps({"seed": of["seed"], **{k: of[k] for k in keys}}, sort_keys=True)
 
 
 def stage_files(wildcards, input, output):
@@ -93,30 +98,33 @@ DATASET_ARRAYS = [f"results/dataset/{group}_{part}.npy" for group, part in parts
 DATASET_INDEXES = [f"results/dataset/{group}_{part}.parquet" for group, part in parts(FOLDS)]
 
 
-def fold_files(which, suffix):
+def fold_files(which, suffix, folder="results"):
     """The training input files (`suffix` .npy or .parquet) that the job's fold trains on
-    (`which` "train": a list, every other fold's) or tests on ("test")."""
+    (`which` "train": a list, every other fold's) or tests on ("test"), in `folder`'s dataset
+    (a pattern of the job's wildcards for a regime's)."""
 
     def files(wildcards):
         train, test = fold_parts(int(wildcards.fold), FOLDS)
         names = train if which == "train" else [test]
-        return [f"results/dataset/{wildcards.group}_{name}{suffix}" for name in names]
+        root = folder.format(**dict(wildcards.items()))
+        return [f"{root}/dataset/{wildcards.group}_{name}{suffix}" for name in names]
 
     return files
 
 
-def method_config(method):
-    """A training method's slice of the config: changing one method's settings reruns only
-    that method's jobs (and the tables)."""
-    training = config["training"]
+def method_config(method, of=None):
+    """A training method's slice of the config (or of a regime's, regimes.smk): changing one
+    method's settings reruns only that method's jobs (and the tables)."""
+    of = of or config
+    training = of["training"]
     keys = [*JOB_SETTINGS, *REGISTRY[method].config]
     own = {k: training[k] for k in keys}
     grid = (training["tune"] or {}).get(method)
     if grid:  # its tuning grid, if it has one (training.tune)
         own["tune"] = {method: grid}
     # The data's settings go into the model file, for topgrasp predict.
-    data = {key: config[key] for key in DATA_SETTINGS}
-    return json.dumps({"seed": config["seed"], **data, "training": own}, sort_keys=True)
+    data = {key: of[key] for key in DATA_SETTINGS}
+    return json.dumps({"seed": of["seed"], **data, "training": own}, sort_keys=True)
 
 
 TRAINING_JOBS = "{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}"
@@ -168,3 +176,72 @@ def release_name():
 
 # The release (release.smk): topgrasp-{name}-{version}.
 RELEASE = f"results/release/topgrasp-{release_name()}-{config['release']['version']}"
+
+
+# The regime study (regimes.smk): its table, folders and each regime's config.
+REGIME_COLUMNS = ["threshold", "max_angle_deg", "flip_rate", "flip_unit"]
+
+
+def regime_table():
+    path = config["regimes"]["table"]
+    if not os.path.isabs(path) and not os.path.exists(path):
+        path = os.path.join(workflow.basedir, path)
+    table = pd.read_csv(path, sep="\t")
+    if list(table.columns) != REGIME_COLUMNS:
+        raise WorkflowError(f"{path}: the columns must be {REGIME_COLUMNS}, not {list(table)}")
+    return table
+
+
+REGIMES = Paramspace(regime_table())  # wildcard_pattern: threshold~{threshold}/max_angle_deg~...
+# Under results/ (and logs/): the folders of what a regime's labels, sets and training change.
+LABELS_DIR = "regimes/threshold~{threshold}"
+SETS_DIR = f"{LABELS_DIR}/max_angle_deg~{{max_angle_deg}}"
+REGIME_DIR = f"{SETS_DIR}/flip_rate~{{flip_rate}}/flip_unit~{{flip_unit}}"
+REGIME_METHODS = config["regimes"]["methods"]
+REGIME_GROUPS = config["regimes"]["groups"]
+
+
+wildcard_constraints:
+    threshold="[0-9.]+",
+    max_angle_deg="[0-9.]+",
+    flip_rate="[0-9.]+",
+    flip_unit="template|grasp",
+
+
+def regime_config(wildcards):
+    """The config with a regime's settings (those of its wildcards) in place."""
+    changed = copy.deepcopy(config)
+    if "threshold" in wildcards.keys():
+        changed["labels"]["threshold"] = float(wildcards.threshold)
+    if "max_angle_deg" in wildcards.keys():
+        changed["sets"]["max_angle_deg"] = float(wildcards.max_angle_deg)
+    if "flip_rate" in wildcards.keys():
+        changed["training"]["label_flips"] = {
+            "rate": float(wildcards.flip_rate),
+            "unit": wildcards.flip_unit,
+        }
+    return changed
+
+
+def regime_stage_config(*keys):
+    return lambda wildcards: stage_config(*keys, of=regime_config(wildcards))
+
+
+def regime_wildcards(wildcards):
+    """The job's wildcards with its regime (the folder) for its MLflow run's `regime` tag."""
+    values = dict(wildcards.items())
+    regime = os.path.join(*(f"{c}~{values[c]}" for c in REGIME_COLUMNS if c in values))
+    return json.dumps({**values, "regime": regime})
+
+
+def regime_jobs(pattern):
+    """`pattern` (under a regime's folder) of every training job of the regime."""
+    return expand(
+        f"results/{REGIME_DIR}/{pattern}",
+        method=REGIME_METHODS,
+        group=REGIME_GROUPS,
+        standoff=0,
+        fold=range(FOLDS),
+        seed=config["training"]["seeds"],
+        allow_missing=True,
+    )

@@ -273,6 +273,29 @@ properties:
                        description: "With split.folds > 1, the intervals resample the folds and then the objects within each drawn fold (two levels: another draw of training and test objects); false: the objects of the pooled out-of-fold test sets only. One fold: the same either way."}
       precision_at: {type: integer, minimum: 1, default: 5,
                      description: "precision@k is reported for k = 1 .. this."}
+  regimes:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >
+      The regime study (`snakemake -j2 regimes`, not part of `all`; docs/regimes.md): each row
+      of `table` is a regime, trained and evaluated under results/regimes/ on the run's own
+      data, sharing every file its settings do not change.
+    properties:
+      table: {type: string, default: config/regimes.tsv,
+              description: "The regimes, a TSV with the columns threshold (labels.threshold), max_angle_deg (sets.max_angle_deg), flip_rate and flip_unit (training.label_flips); a relative path is looked up in the working directory, then beside the Snakefile."}
+      groups:
+        type: array
+        items: {type: string, enum: [bottles, small, medium, large]}
+        minItems: 1
+        default: [medium, large]
+        description: The groups each regime trains and evaluates.
+      methods:
+        type: array
+        items: {type: string}
+        minItems: 1
+        default: [forest, cnn, ranking]
+        description: "The methods each regime trains (OURS − CNN and OURS − forest need ranking, cnn and forest); stand-off 0, every training seed and fold."
   release:
     type: object
     additionalProperties: false

@@ -1,0 +1,154 @@
+"""The regime study's table and figure (`snakemake -j2 regimes`, docs/regimes.md).
+
+Each regime (a row of regimes.table, its folder results/regimes/threshold~.../...) was
+trained and evaluated like the main run. Per regime and group, on the test sets: OURS − CNN
+and OURS − forest in top-1, each paired (the same resampled objects, and folds, for both
+methods: topgrasp.evaluate.paired_table), OURS − best baseline as evaluate chose it, and
+each method's precision@1 and decision AUROC with their intervals. Written as
+results/regimes.csv (one row per regime and group), .md and .png."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from topgrasp import io  # noqa: E402
+from topgrasp.evaluate import HEADLINE, paired_table  # noqa: E402
+from topgrasp.methods import OURS  # noqa: E402
+from topgrasp.report import save  # noqa: E402
+from topgrasp.sources import GROUPS  # noqa: E402
+from topgrasp.stage import Input, Output, Stage  # noqa: E402
+from topgrasp.tables import label, number  # noqa: E402
+from topgrasp.tracking import Logged  # noqa: E402
+
+# OURS against each of the paper's baselines, in top-1.
+PAIRS = {"cnn": (OURS, "top1", "cnn", "top1"), "forest": (OURS, "top1", "forest", "top1")}
+METHOD_METRICS = ("precision_at_1", "decision_auroc")
+
+STAGE = Stage(live=True, files={
+    "sets": Input("each regime's evaluation/sets.parquet, in the order of --regimes",
+                  many=True),
+    "summary": Input("each regime's evaluation/summary.csv, in the same order", many=True),
+    "differences": Input("each regime's evaluation/differences.csv, in the same order",
+                         many=True),
+    "csv": Output("one row per regime and group (CSV)", artifact=True),
+    "md": Output("the same as Markdown", artifact=True),
+    "png": Output("the figure", artifact=True),
+})
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--regimes", nargs="+", required=True,
+                        help="each regime's folder under results/regimes/")
+
+
+def regime_label(regime: str) -> str:
+    """`threshold~0.9/max_angle_deg~70/flip_rate~0.2/flip_unit~grasp` as a short label."""
+    value = dict(part.split("~", 1) for part in regime.split("/"))
+    flips = ("no flips" if float(value["flip_rate"]) == 0
+             else f"flips {float(value['flip_rate']):.0%} per {value['flip_unit']}")
+    return f"p > {value['threshold']}, {value['max_angle_deg']}°, {flips}"
+
+
+def regime_rows(regime: str, sets: pd.DataFrame, summary: pd.DataFrame,
+                differences: pd.DataFrame, settings: dict, seed: int) -> list[dict]:
+    """The table's rows of one regime, one per group."""
+    test = sets[(sets["split"] == "test") & (sets["standoff"] == 0)]
+    paired = paired_table(test, list(PAIRS.values()), settings, seed)
+    best = differences[(differences["protocol"] == HEADLINE) & (differences["standoff"] == 0)]
+    rows = []
+    for group in [g for g in GROUPS if g in set(test["group"])]:
+        row = {"regime": regime, "label": regime_label(regime), "group": group}
+        for baseline in PAIRS:
+            mine = paired[(paired["group"] == group) & (paired["b"] == baseline)] \
+                if len(paired) else paired
+            for key in ("difference", "low", "high", "verdict"):
+                row[f"ours_minus_{baseline}_{key}"] = mine[key].iloc[0] if len(mine) else np.nan
+        chosen = best[best["group"] == group]
+        row["best_baseline"] = chosen["baseline"].iloc[0] if len(chosen) else ""
+        for key in ("difference", "low", "high", "verdict"):
+            row[f"ours_minus_best_{key}"] = chosen[key].iloc[0] if len(chosen) else np.nan
+        mine = summary[(summary["group"] == group) & (summary["standoff"] == 0)]
+        for metric in METHOD_METRICS:
+            for method, one in mine[mine["metric"] == metric].groupby("method"):
+                for key in ("value", "low", "high"):
+                    row[f"{metric}_{method}_{key}"] = one[key].iloc[0]
+        rows.append(row)
+    return rows
+
+
+def markdown_table(table: pd.DataFrame) -> str:
+    """The differences with their intervals and verdicts, per group and regime."""
+    lines = ["**OURS − each baseline, top-1 on test objects [95% interval]**", "",
+             "| regime | group | OURS − CNN | OURS − Forest | OURS − best baseline |",
+             "|---|---|---|---|---|"]
+    for r in table.itertuples():
+        cells = []
+        for name in ("cnn", "forest", "best"):
+            value, low, high, verdict = (getattr(r, f"ours_minus_{name}_{k}")
+                                         for k in ("difference", "low", "high", "verdict"))
+            cells.append(f"{number(value, low, high, '+')} ({verdict})")
+        cells[2] += f" vs {label(r.best_baseline)}" if r.best_baseline else ""
+        lines.append(f"| {r.label} | {r.group.capitalize()} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def plot(table: pd.DataFrame, path) -> None:
+    """Per group a row: OURS − CNN and OURS − forest per regime, then each method's
+    precision@1 and decision AUROC, each with its interval."""
+    groups = list(dict.fromkeys(table["group"]))
+    figure, axes = plt.subplots(len(groups), 3, figsize=(15, 3.2 * len(groups)),
+                                squeeze=False)
+    for row, group in zip(axes, groups, strict=True):
+        mine = table[table["group"] == group]
+        x = np.arange(len(mine))
+        for offset, baseline in zip((-0.15, 0.15), PAIRS, strict=True):
+            value = mine[f"ours_minus_{baseline}_difference"].to_numpy(float)
+            error = [value - mine[f"ours_minus_{baseline}_low"].to_numpy(float),
+                     mine[f"ours_minus_{baseline}_high"].to_numpy(float) - value]
+            row[0].errorbar(x + offset, value, yerr=error, fmt="o", capsize=3,
+                            label=f"OURS − {label(baseline)}")
+        row[0].axhline(0, color="gray", linewidth=0.8)
+        row[0].set_ylabel(f"{group.capitalize()}: top-1 difference")
+        for ax, metric, title in ((row[1], "precision_at_1", "precision@1"),
+                                  (row[2], "decision_auroc", "decision AUROC")):
+            methods = [c.removeprefix(f"{metric}_").removesuffix("_value")
+                       for c in mine.columns if c.startswith(metric) and c.endswith("_value")]
+            for k, method in enumerate(methods):
+                value = mine[f"{metric}_{method}_value"].to_numpy(float)
+                error = [value - mine[f"{metric}_{method}_low"].to_numpy(float),
+                         mine[f"{metric}_{method}_high"].to_numpy(float) - value]
+                ax.errorbar(x + 0.15 * (k - 1), value, yerr=error, fmt="o", capsize=3,
+                            label=label(method))
+            ax.set_ylabel(title)
+        for ax in row:
+            ax.set_xticks(x, mine["label"], rotation=30, ha="right", fontsize=7)
+            ax.legend(fontsize=7)
+    figure.suptitle("The regime study: OURS against the baselines, per regime")
+    figure.tight_layout()
+    save(figure, path)
+
+
+def run(args) -> Logged:
+    settings = args.config["evaluation"]
+    rows = []
+    for regime, sets, summary, differences in zip(args.regimes, args.sets, args.summary,
+                                                  args.differences, strict=True):
+        rows += regime_rows(regime, pd.read_parquet(sets), io.read_csv(summary),
+                            io.read_csv(differences), settings, args.config["seed"])
+    table = pd.DataFrame(rows)
+    io.write_csv(args.csv, table)
+    text = markdown_table(table) if len(table) else "No regime has test sets.\n"
+    io.write_text(args.md, text)
+    print(text)
+    if len(table):
+        plot(table, args.png)
+    else:
+        figure = plt.figure()
+        save(figure, args.png)
+    # MLflow's names take no "~": threshold:0.9/max_angle_deg:70/...
+    return Logged(metrics={f"{r['group']}/{r['regime'].replace('~', ':')}/ours_minus_best":
+                           r["ours_minus_best_difference"] for r in rows})

@@ -1,0 +1,122 @@
+"""The regime study (`snakemake regimes`, workflow/rules/regimes.smk): each regime trains and
+evaluates on the run's own data, sharing every file its settings do not change."""
+
+import json
+import shutil
+from collections import Counter
+
+import pandas as pd
+import pytest
+import yaml
+from helpers import ROOT, snakemake
+from mlflow.tracking import MlflowClient
+
+COLUMNS = "threshold\tmax_angle_deg\tflip_rate\tflip_unit\n"
+BASE, FLIPPED = "0.9\t70\t0.0\ttemplate\n", "0.9\t70\t0.2\tgrasp\n"
+GROUPS = ["medium"]  # one group keeps the run short
+METHODS = 3  # the default regimes.methods: forest, cnn, ranking
+
+
+def regime_config(workdir, *rows):
+    """The smoke config with a regimes table of `rows` in `workdir`."""
+    (workdir / "regimes.tsv").write_text(COLUMNS + "".join(rows))
+    config = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
+    config["regimes"] = {"table": str(workdir / "regimes.tsv"), "groups": GROUPS}
+    path = workdir / "regimes.yaml"
+    path.write_text(yaml.safe_dump(config))
+    return path
+
+
+@pytest.fixture(scope="module")
+def regime_run(smoke_runs, tmp_path_factory):
+    """A copy of the first smoke run, with the regimes BASE and FLIPPED run."""
+    run = tmp_path_factory.mktemp("regimes") / "run"
+    shutil.copytree(smoke_runs[0], run, symlinks=True)
+    snakemake(run, "-j2", "regimes", configfile=regime_config(run, BASE, FLIPPED))
+    return run
+
+
+def regime_jobs(run, *rows) -> Counter:
+    """Rule -> jobs `snakemake -n regimes` would run with the regimes `rows`."""
+    out = snakemake(run, "-n", "regimes", configfile=regime_config(run, *rows)).stdout
+    if "Job stats:" not in out:
+        return Counter()
+    table = out[out.index("Job stats:"):].split("\n\n")[0].splitlines()[3:]
+    counts = Counter({line.split()[0]: int(line.split()[1]) for line in table})
+    del counts["total"]
+    return counts
+
+
+FLIPPED_DIR = "threshold~0.9/max_angle_deg~70/flip_rate~0.2/flip_unit~grasp"
+BASE_DIR = "threshold~0.9/max_angle_deg~70/flip_rate~0.0/flip_unit~template"
+
+
+@pytest.mark.slow
+def test_each_regime_gets_its_rows_in_the_table_and_figure(regime_run):
+    results = regime_run / "results"
+    table = pd.read_csv(results / "regimes.csv")
+    assert sorted(table["regime"].unique()) == sorted([BASE_DIR, FLIPPED_DIR])
+    assert set(table["group"]) <= set(GROUPS)
+    assert table["ours_minus_cnn_verdict"].isin(["above 0", "below 0", "straddles 0",
+                                                 "n/a"]).all()
+    assert "OURS − CNN" in (results / "regimes.md").read_text()
+    assert (results / "regimes.png").stat().st_size > 0
+    # Both regimes share the labels and the sets: one folder of each.
+    assert [p.name for p in (results / "regimes").iterdir()] == ["threshold~0.9"]
+    assert len(list((results / "regimes").glob("threshold~0.9/*/dataset/stats.csv"))) == 1
+
+
+@pytest.mark.slow
+def test_flips_touch_the_training_labels_of_their_regime_only(regime_run):
+    results = regime_run / "results" / "regimes"
+    for path in (results / FLIPPED_DIR / "scores").glob("*/*.parquet"):
+        flipped = pd.read_parquet(path)
+        base = pd.read_parquet(results / BASE_DIR / "scores" / path.parent.name / path.name)
+        test = flipped["split"] == "test"
+        assert not flipped.loc[test, "flipped"].any() and not base["flipped"].any()
+        assert flipped.loc[test, "y"].tolist() == base.loc[base["split"] == "test", "y"].tolist()
+        train = flipped[~test]
+        base_train = base[base["split"] == "train"]
+        assert (train["y"].to_numpy() == base_train["y"].to_numpy()).tolist() == \
+            (~train["flipped"]).tolist()  # the flipped rows, and those only, differ
+
+
+@pytest.mark.slow
+def test_the_regimes_runs_are_tagged_in_mlflow(regime_run):
+    client = MlflowClient(f"sqlite:///{regime_run / 'results' / 'mlflow.db'}")
+    experiment = client.search_experiments()[0].experiment_id
+    tagged = [r for r in client.search_runs([experiment], max_results=5000)
+              if "regime" in r.data.tags]
+    regimes = Counter(r.data.tags["regime"] for r in tagged if r.data.tags["rule"] ==
+                      "regime_train")
+    assert regimes == {BASE_DIR: METHODS * len(GROUPS), FLIPPED_DIR: METHODS * len(GROUPS)}
+    assert all(json.loads(r.data.tags["wildcards"])["regime"] == r.data.tags["regime"]
+               for r in tagged)
+
+
+@pytest.mark.slow
+def test_a_threshold_regime_reruns_from_binarize_never_the_simulation(regime_run):
+    assert regime_jobs(regime_run, BASE, FLIPPED) == Counter()
+    jobs = regime_jobs(regime_run, BASE, FLIPPED, "0.7\t70\t0.0\ttemplate\n")
+    assert jobs == Counter({"regime_binarize": 1, "regime_split": 1, "regime_sets": 1,
+                            "regime_train": METHODS * len(GROUPS), "regime_evaluate": 1,
+                            "regimes_report": 1, "regimes": 1})
+
+
+@pytest.mark.slow
+def test_a_flip_regime_reruns_training_onward_never_binarize_or_sets(regime_run):
+    jobs = regime_jobs(regime_run, BASE, FLIPPED, "0.9\t70\t0.1\ttemplate\n")
+    assert jobs == Counter({"regime_train": METHODS * len(GROUPS), "regime_evaluate": 1,
+                            "regimes_report": 1, "regimes": 1})
+
+
+@pytest.mark.slow
+def test_the_base_regime_gives_the_main_runs_scores(regime_run):
+    """A regime of the config's own settings trains what `all` trained, to the score."""
+    results = regime_run / "results"
+    compared = 0
+    for path in (results / "regimes" / BASE_DIR / "scores").glob("*/*.parquet"):
+        main = pd.read_parquet(results / "scores" / path.parent.name / path.name)
+        pd.testing.assert_frame_equal(pd.read_parquet(path), main)
+        compared += 1
+    assert compared == METHODS * len(GROUPS)

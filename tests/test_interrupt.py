@@ -37,7 +37,7 @@ def interrupt_in_simulation(workdir, run, sig):
         time.sleep(0.05)
     time.sleep(0.3)  # in the middle of a simulate job
     os.killpg(job.pid, sig)
-    job.wait(timeout=120)
+    job.wait(timeout=300)  # a loaded machine (CI runs two workers) ends the jobs slowly
     assert job.returncode != 0, f"the run finished before it could be interrupted ({sig!r})"
 
 

@@ -1,7 +1,6 @@
 """The regime study (`snakemake regimes`, workflow/rules/regimes.smk): each regime trains and
 evaluates on the run's own data, sharing every file its settings do not change."""
 
-import json
 import shutil
 from collections import Counter
 
@@ -85,13 +84,14 @@ def test_flips_touch_the_training_labels_of_their_regime_only(regime_run):
 def test_the_regimes_runs_are_tagged_in_mlflow(regime_run):
     client = MlflowClient(f"sqlite:///{regime_run / 'results' / 'mlflow.db'}")
     experiment = client.search_experiments()[0].experiment_id
-    tagged = [r for r in client.search_runs([experiment], max_results=5000)
-              if "regime" in r.data.tags]
-    regimes = Counter(r.data.tags["regime"] for r in tagged if r.data.tags["rule"] ==
-                      "regime_train")
-    assert regimes == {BASE_DIR: METHODS * len(GROUPS), FLIPPED_DIR: METHODS * len(GROUPS)}
-    assert all(json.loads(r.data.tags["wildcards"])["regime"] == r.data.tags["regime"]
-               for r in tagged)
+    tagged = Counter((r.data.tags["rule"], r.data.tags["regime"])
+                     for r in client.search_runs([experiment], max_results=5000)
+                     if "regime" in r.data.tags)
+    shared = {"threshold~0.9": ["binarize", "split"], "threshold~0.9/max_angle_deg~70": ["sets"]}
+    expected = Counter({(rule, folder): 1 for folder, rules in shared.items() for rule in rules})
+    for regime in (BASE_DIR, FLIPPED_DIR):  # the rules' own names: the stages they run
+        expected.update({("train", regime): METHODS * len(GROUPS), ("evaluate", regime): 1})
+    assert tagged == expected
 
 
 @pytest.mark.slow

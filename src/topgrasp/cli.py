@@ -19,6 +19,7 @@ instead of `run(args)`."""
 import argparse
 import dataclasses
 import importlib
+import itertools
 import json
 import sys
 from pathlib import Path
@@ -88,6 +89,22 @@ def declared(module, args):
     return module.STEPS[args.step] if hasattr(module, "STEPS") else module.STAGE
 
 
+def regime_of(own, args) -> dict:
+    """{"regime": its folder} for a job of the regime study (files under
+    results/regimes/threshold~.../...: the deepest such folder of its files, its outputs'),
+    for its MLflow run's `regime` tag; else {}."""
+    folders = [[]]
+    for name in own.files:
+        value = getattr(args, name, None)
+        for path in value if isinstance(value, list) else [value]:
+            parts = Path(path).parts if path else ()
+            if "regimes" in parts:
+                after = parts[parts.index("regimes") + 1:]
+                folders.append(list(itertools.takewhile(lambda p: "~" in p, after)))
+    deepest = max(folders, key=len)
+    return {"regime": "/".join(deepest)} if deepest else {}
+
+
 def run_stage(module, args) -> None:
     from topgrasp import tracking
     from topgrasp.catalog import rejected_reason
@@ -103,7 +120,8 @@ def run_stage(module, args) -> None:
         stage(args)
         return
     own = declared(module, args)
-    with tracking.job_run(args.rule, args.wildcards, args.config,
+    wildcards = {**args.wildcards, **regime_of(own, args)}
+    with tracking.job_run(args.rule, wildcards, args.config,
                           deferred=not own.live) as job:
         logged = stage(args)
         if job and logged:

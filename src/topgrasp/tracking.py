@@ -260,7 +260,7 @@ def job_run(rule: str, wildcards: dict | None = None, config: dict | None = None
     tags = {"mlflow.parentRunId": os.environ[PARENT_ENV], "rule": rule,
             "wildcards": json.dumps(wildcards, sort_keys=True), "git_commit": git_commit(),
             "config_hash": config_hash(config or {})}
-    if "regime" in wildcards:  # the regime study's jobs: compared side by side in the UI
+    if "regime" in wildcards:  # the regime study's jobs (cli.regime_of): side by side in the UI
         tags["regime"] = str(wildcards["regime"])
     if deferred:
         with _deferred_run(name, tags) as run:

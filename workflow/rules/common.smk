@@ -227,13 +227,6 @@ def regime_stage_config(*keys):
     return lambda wildcards: stage_config(*keys, of=regime_config(wildcards))
 
 
-def regime_wildcards(wildcards):
-    """The job's wildcards with its regime (the folder) for its MLflow run's `regime` tag."""
-    values = dict(wildcards.items())
-    regime = os.path.join(*(f"{c}~{values[c]}" for c in REGIME_COLUMNS if c in values))
-    return json.dumps({**values, "regime": regime})
-
-
 def regime_jobs(pattern):
     """`pattern` (under a regime's folder) of every training job of the regime."""
     return expand(

@@ -66,7 +66,7 @@ use rule train as regime_train with:
         f"results/benchmarks/{REGIME_DIR}/train/{TRAINING_JOBS}.tsv"
     params:
         config=lambda w: method_config(w.method, of=regime_config(w)),
-        wildcards=regime_wildcards,
+        wildcards=job_wildcards,
         files=stage_files,
 
 
@@ -100,9 +100,7 @@ rule regimes_report:
     output:
         csv="results/regimes.csv",
         md="results/regimes.md",
-        png=report(
-            "results/regimes.png", caption="../report/regimes.rst", category="Regimes"
-        ),
+        png=report("results/regimes.png", caption="../report/regimes.rst", category="Regimes"),
     log:
         "logs/regimes_report.log",
     conda:

@@ -120,3 +120,19 @@ def test_the_base_regime_gives_the_main_runs_scores(regime_run):
         pd.testing.assert_frame_equal(pd.read_parquet(path), main)
         compared += 1
     assert compared == METHODS * len(GROUPS)
+
+
+def test_a_regime_job_is_tagged_with_its_outputs_folder():
+    from topgrasp import cli
+
+    module, args = cli.parse([
+        "train", "--method", "cnn", "--group", "medium", "--standoff", "0", "--seed", "0",
+        "--train-templates", "results/regimes/threshold~0.9/max_angle_deg~70/dataset/a.npy",
+        "--train-index", "x.parquet", "--test-templates", "y.npy", "--test-index", "y.parquet",
+        "--model", f"results/regimes/{FLIPPED_DIR}/models/cnn/m.model", "--metrics", "m.json",
+        "--history", "h.npz", "--scores", "s.parquet"])
+    assert cli.regime_of(cli.declared(module, args), args) == {"regime": FLIPPED_DIR}
+    module, args = cli.parse(["evaluate", "--scores", f"results/regimes/{BASE_DIR}/s.parquet",
+                              "--sets", "results/regimes.csv", "--summary", "s.csv",
+                              "--differences", "d.csv"])
+    assert cli.regime_of(cli.declared(module, args), args) == {}  # inputs do not count

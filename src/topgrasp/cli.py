@@ -24,7 +24,7 @@ import json
 import sys
 from pathlib import Path
 
-from topgrasp.stage import StageConfig, add_files, artifacts
+from topgrasp.stage import Output, StageConfig, add_files, artifacts
 
 # subcommand -> module in topgrasp; each module declares STAGE (or STEPS), defines run(args)
 # and, for what is not a file, add_arguments(parser) (add_arguments(parser, step) with STEPS).
@@ -90,12 +90,11 @@ def declared(module, args):
 
 
 def regime_of(own, args) -> dict:
-    """{"regime": its folder} for a job of the regime study (files under
-    results/regimes/threshold~.../...: the deepest such folder of its files, its outputs'),
-    for its MLflow run's `regime` tag; else {}."""
+    """{"regime": its folder} for a job of one regime of the regime study (outputs under
+    results/regimes/threshold~.../...), for its MLflow run's `regime` tag; else {}."""
     folders = [[]]
-    for name in own.files:
-        value = getattr(args, name, None)
+    for name, file in own.files.items():
+        value = getattr(args, name, None) if isinstance(file, Output) else None
         for path in value if isinstance(value, list) else [value]:
             parts = Path(path).parts if path else ()
             if "regimes" in parts:

@@ -136,3 +136,18 @@ def test_a_regime_job_is_tagged_with_its_outputs_folder():
                               "--sets", "results/regimes.csv", "--summary", "s.csv",
                               "--differences", "d.csv"])
     assert cli.regime_of(cli.declared(module, args), args) == {}  # inputs do not count
+
+
+def test_a_regime_changes_only_its_settings_and_a_bad_table_is_named(config, tmp_path):
+    from topgrasp import regimes
+
+    changed = regimes.with_regime(config, {"threshold": "0.7", "max_angle_deg": "88"})
+    assert changed["labels"]["threshold"] == 0.7 and changed["sets"]["max_angle_deg"] == 88
+    assert changed["training"] == config["training"] and config["labels"]["threshold"] == 0.9
+    flipped = regimes.with_regime(config, {"flip_rate": "0.2", "flip_unit": "grasp"})
+    assert flipped["training"]["label_flips"] == {"rate": 0.2, "unit": "grasp"}
+    bad = tmp_path / "regimes.tsv"
+    bad.write_text("threshold\tangle\n0.9\t70\n")
+    with pytest.raises(ValueError, match="regimes.tsv: the columns must be"):
+        regimes.read_table(bad)
+    assert len(regimes.read_table(ROOT / "config" / "regimes.tsv")) == 7

@@ -7,22 +7,44 @@ methods: topgrasp.evaluate.paired_table), OURS − best baseline as evaluate cho
 each method's precision@1 and decision AUROC with their intervals. Written as
 results/regimes.csv (one row per regime and group), .md and .png."""
 
-import matplotlib
+import copy
 
-matplotlib.use("Agg")
+import numpy as np
+import pandas as pd
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from topgrasp import io
+from topgrasp.evaluate import HEADLINE, paired_table
+from topgrasp.methods import OURS
+from topgrasp.sources import GROUPS
+from topgrasp.stage import Input, Output, Stage
+from topgrasp.tables import label, number
+from topgrasp.tracking import Logged
 
-from topgrasp import io  # noqa: E402
-from topgrasp.evaluate import HEADLINE, paired_table  # noqa: E402
-from topgrasp.methods import OURS  # noqa: E402
-from topgrasp.report import save  # noqa: E402
-from topgrasp.sources import GROUPS  # noqa: E402
-from topgrasp.stage import Input, Output, Stage  # noqa: E402
-from topgrasp.tables import label, number  # noqa: E402
-from topgrasp.tracking import Logged  # noqa: E402
+# A regime's settings, the table's columns, in the order its folders nest (regimes.smk):
+# labels.threshold, sets.max_angle_deg, training.label_flips' rate and unit.
+COLUMNS = ["threshold", "max_angle_deg", "flip_rate", "flip_unit"]
+
+def read_table(path) -> pd.DataFrame:
+    """The regime table (TSV, the columns COLUMNS in that order)."""
+    table = pd.read_csv(path, sep="\t")
+    if list(table.columns) != COLUMNS:
+        raise ValueError(f"{path}: the columns must be {COLUMNS}, not {list(table)}")
+    return table
+
+
+def with_regime(config: dict, values: dict) -> dict:
+    """`config` with the regime settings among `values` (column -> value, as the folder's
+    wildcards give them: a job's folder may name the first columns only) in place."""
+    changed = copy.deepcopy(config)
+    if "threshold" in values:
+        changed["labels"]["threshold"] = float(values["threshold"])
+    if "max_angle_deg" in values:
+        changed["sets"]["max_angle_deg"] = float(values["max_angle_deg"])
+    if "flip_rate" in values:
+        changed["training"]["label_flips"] = {"rate": float(values["flip_rate"]),
+                                              "unit": values["flip_unit"]}
+    return changed
+
 
 # OURS against each of the paper's baselines, in top-1.
 PAIRS = {"cnn": (OURS, "top1", "cnn", "top1"), "forest": (OURS, "top1", "forest", "top1")}
@@ -98,7 +120,14 @@ def markdown_table(table: pd.DataFrame) -> str:
 
 def plot(table: pd.DataFrame, path) -> None:
     """Per group a row: OURS − CNN and OURS − forest per regime, then each method's
-    precision@1 and decision AUROC, each with its interval."""
+    precision@1 and decision AUROC, each with its interval (an empty figure without rows)."""
+    import matplotlib.pyplot as plt  # only here: the Snakefile imports this module
+
+    from topgrasp.report import save  # sets matplotlib's Agg backend
+
+    if table.empty:
+        save(plt.figure(), path)
+        return
     groups = list(dict.fromkeys(table["group"]))
     figure, axes = plt.subplots(len(groups), 3, figsize=(15, 3.2 * len(groups)),
                                 squeeze=False)
@@ -144,11 +173,7 @@ def run(args) -> Logged:
     text = markdown_table(table) if len(table) else "No regime has test sets.\n"
     io.write_text(args.md, text)
     print(text)
-    if len(table):
-        plot(table, args.png)
-    else:
-        figure = plt.figure()
-        save(figure, args.png)
+    plot(table, args.png)
     # MLflow's names take no "~": threshold:0.9/max_angle_deg:70/...
     return Logged(metrics={f"{r['group']}/{r['regime'].replace('~', ':')}/ours_minus_best":
                            r["ours_minus_best_difference"] for r in rows})

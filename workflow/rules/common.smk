@@ -1,15 +1,13 @@
 # Helpers for all stages: the object table and each stage's slice of the config.
-import copy
 import json
 import os
 import shlex
 import sys
 
-import pandas as pd
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import Paramspace
 
-from topgrasp import methods
+from topgrasp import methods, regimes
 from topgrasp.dataset import fold_parts, parts
 from topgrasp.release import DATA_BLOCKS
 from topgrasp.train import DATA_SETTINGS, JOB_SETTINGS
@@ -179,17 +177,15 @@ RELEASE = f"results/release/topgrasp-{release_name()}-{config['release']['versio
 
 
 # The regime study (regimes.smk): its table, folders and each regime's config.
-REGIME_COLUMNS = ["threshold", "max_angle_deg", "flip_rate", "flip_unit"]
-
-
 def regime_table():
+    """regimes.table, looked up in the working directory, then beside the Snakefile."""
     path = config["regimes"]["table"]
     if not os.path.isabs(path) and not os.path.exists(path):
         path = os.path.join(workflow.basedir, path)
-    table = pd.read_csv(path, sep="\t")
-    if list(table.columns) != REGIME_COLUMNS:
-        raise WorkflowError(f"{path}: the columns must be {REGIME_COLUMNS}, not {list(table)}")
-    return table
+    try:
+        return regimes.read_table(path)
+    except ValueError as error:
+        raise WorkflowError(f"config error: {error}") from None
 
 
 REGIMES = Paramspace(regime_table())  # wildcard_pattern: threshold~{threshold}/max_angle_deg~...
@@ -209,18 +205,8 @@ wildcard_constraints:
 
 
 def regime_config(wildcards):
-    """The config with a regime's settings (those of its wildcards) in place."""
-    changed = copy.deepcopy(config)
-    if "threshold" in wildcards.keys():
-        changed["labels"]["threshold"] = float(wildcards.threshold)
-    if "max_angle_deg" in wildcards.keys():
-        changed["sets"]["max_angle_deg"] = float(wildcards.max_angle_deg)
-    if "flip_rate" in wildcards.keys():
-        changed["training"]["label_flips"] = {
-            "rate": float(wildcards.flip_rate),
-            "unit": wildcards.flip_unit,
-        }
-    return changed
+    """The config with the regime settings of the job's folder (its wildcards) in place."""
+    return regimes.with_regime(config, dict(wildcards.items()))
 
 
 def regime_stage_config(*keys):

@@ -1,16 +1,18 @@
-# A study that decides: at least 12 test objects and 150 test sets in every group, three
-# training seeds, within 2 hours of `snakemake -j2 all --configfile config/study.yaml` on a
-# 2-core machine. Same per-object data as the default config (views, grasps, trials), five
-# times the objects; only stand-off 0 (Table 5's) is trained.
+# A study that decides: every object of a group a test object once, by 3 folds of objects
+# (about 40 test objects and 600 test sets a group), the intervals over objects and folds,
+# within about 2 hours of `snakemake -j2 all --configfile config/study.yaml` on a 2-core
+# machine. Same per-object data as the default config (views, grasps, trials), five times the
+# objects; only stand-off 0 (Table 5's) is trained. 3 folds x 1 training seed cost what one
+# split x 3 seeds did.
 seed: 0
 sources:
   random_urdfs: 111
   named: [duck, teddy, bunny, mug, torus, soccerball, lego, concave_box, shape_sorter]
   bottles: 40
 split:
-  test_fraction: 0.35
+  folds: 3
 training:
-  seeds: [0, 1, 2]
+  seeds: [0]
   standoffs: [0]
   # The schema's budget, 1,500 steps a model (config.yaml's demonstration budget undone).
   classifier: {epochs: null}

@@ -259,6 +259,10 @@ def test_table5_and_metrics_table_show_intervals_and_the_data_rows():
     assert frame.loc["always negative", "Small"].startswith("0.25")
     assert frame.loc["CNN", "Medium"] == "n/a" and frame.loc["data ratio", "Large"] == "n/a"
     assert "| **data ratio** | n/a | 0.20 | n/a | n/a |" in markdown(frame, "t")
+    with_folds = table5(summary.assign(folds=3), differences.assign(low_objects=0.1),
+                        stats, standoff=0)  # with folds, the single split's interval beside
+    beside = with_folds.loc["OURS − best baseline, interval over test objects only", "Small"]
+    assert beside.startswith("+0.25 [+0.10, ") and beside.endswith("vs Forest")
     table = metrics_table(summary, max_k=1).set_index(["group", "method"])
     assert table.loc[("small", "oracle"), "mean p of the pick"] == "1.00 [1.00, 1.00]"
     assert table.loc[("small", "OURS"), "P@1"].startswith("0.75")

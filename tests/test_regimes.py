@@ -60,9 +60,10 @@ def test_each_regime_gets_its_rows_in_the_table_and_figure(regime_run):
                                                  "n/a"]).all()
     assert "OURS − CNN" in (results / "regimes.md").read_text()
     assert (results / "regimes.png").stat().st_size > 0
-    # Both regimes share the labels and the sets: one folder of each.
-    assert [p.name for p in (results / "regimes").iterdir()] == ["threshold~0.9"]
-    assert len(list((results / "regimes").glob("threshold~0.9/*/dataset/stats.csv"))) == 1
+    # Both regimes have the config's threshold and angle: they read the main run's labels and
+    # sets, no copies; the base regime's training is the main run's, so only its evaluation.
+    assert not list((results / "regimes").glob("**/dataset"))
+    assert sorted(p.name for p in (results / "regimes" / BASE_DIR).iterdir()) == ["evaluation"]
 
 
 @pytest.mark.slow
@@ -70,7 +71,7 @@ def test_flips_touch_the_training_labels_of_their_regime_only(regime_run):
     results = regime_run / "results" / "regimes"
     for path in (results / FLIPPED_DIR / "scores").glob("*/*.parquet"):
         flipped = pd.read_parquet(path)
-        base = pd.read_parquet(results / BASE_DIR / "scores" / path.parent.name / path.name)
+        base = pd.read_parquet(results.parent / "scores" / path.parent.name / path.name)
         test = flipped["split"] == "test"
         assert not flipped.loc[test, "flipped"].any() and not base["flipped"].any()
         assert flipped.loc[test, "y"].tolist() == base.loc[base["split"] == "test", "y"].tolist()
@@ -87,11 +88,9 @@ def test_the_regimes_runs_are_tagged_in_mlflow(regime_run):
     tagged = Counter((r.data.tags["rule"], r.data.tags["regime"])
                      for r in client.search_runs([experiment], max_results=5000)
                      if "regime" in r.data.tags)
-    shared = {"threshold~0.9": ["binarize", "split"], "threshold~0.9/max_angle_deg~70": ["sets"]}
-    expected = Counter({(rule, folder): 1 for folder, rules in shared.items() for rule in rules})
-    for regime in (BASE_DIR, FLIPPED_DIR):  # the rules' own names: the stages they run
-        expected.update({("train", regime): METHODS * len(GROUPS), ("evaluate", regime): 1})
-    assert tagged == expected
+    # The rules' own names, the stages they run; the base regime's training is the main run's.
+    assert tagged == Counter({("train", FLIPPED_DIR): METHODS * len(GROUPS),
+                              ("evaluate", FLIPPED_DIR): 1, ("evaluate", BASE_DIR): 1})
 
 
 @pytest.mark.slow
@@ -111,15 +110,17 @@ def test_a_flip_regime_reruns_training_onward_never_binarize_or_sets(regime_run)
 
 
 @pytest.mark.slow
-def test_the_base_regime_gives_the_main_runs_scores(regime_run):
-    """A regime of the config's own settings trains what `all` trained, to the score."""
+def test_a_regime_of_the_configs_own_settings_evaluates_the_main_runs_training(regime_run):
+    """The base regime trains nothing: it evaluates the main run's own scores, so its
+    per-set results are the main evaluation's rows of its methods and groups."""
     results = regime_run / "results"
-    compared = 0
-    for path in (results / "regimes" / BASE_DIR / "scores").glob("*/*.parquet"):
-        main = pd.read_parquet(results / "scores" / path.parent.name / path.name)
-        pd.testing.assert_frame_equal(pd.read_parquet(path), main)
-        compared += 1
-    assert compared == METHODS * len(GROUPS)
+    regime = pd.read_parquet(results / "regimes" / BASE_DIR / "evaluation" / "sets.parquet")
+    main = pd.read_parquet(results / "evaluation" / "sets.parquet")
+    main = main[main["group"].isin(GROUPS) & main["method"].isin(regime["method"].unique())]
+    assert len(regime) == len(main) > 0
+    key = ["method", "group", "standoff", "fold", "seed", "set"]
+    pd.testing.assert_frame_equal(regime.sort_values(key).reset_index(drop=True),
+                                  main.sort_values(key).reset_index(drop=True)[regime.columns])
 
 
 def test_a_regime_job_is_tagged_with_its_outputs_folder():

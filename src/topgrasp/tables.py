@@ -94,16 +94,22 @@ def table5(summary, differences, stats, standoff: int) -> pd.DataFrame:
     for method, row in ROWS.items():
         table[row] = {g: cell(found, (g, standoff, method, "top1")) for g in GROUPS}
     table[f"{ROWS[OURS]} − best baseline"] = difference_row(differences, standoff, HEADLINE)
+    if (summary["folds"] > 1).any():  # with folds, beside it the single split's interval
+        table[f"{ROWS[OURS]} − best baseline, interval over test objects only"] = \
+            difference_row(differences, standoff, HEADLINE, "_objects")
     return with_data_rows(table, found, standoff)
 
 
-def difference_row(differences: pd.DataFrame, standoff: int, protocol: str) -> dict:
-    """OURS − best baseline [paired interval] vs which baseline, per group."""
+def difference_row(differences: pd.DataFrame, standoff: int, protocol: str,
+                   interval: str = "") -> dict:
+    """OURS − best baseline [paired interval] vs which baseline, per group; `interval`
+    "_objects": the interval over the pooled test objects alone (evaluate's low_objects)."""
     row = {g: "n/a" for g in GROUPS}
     chosen = differences[(differences["standoff"] == standoff)
                          & (differences["protocol"] == protocol)]
-    for r in chosen.itertuples():
-        row[r.group] = f"{number(r.difference, r.low, r.high, '+')} vs {label(r.baseline)}"
+    for r in chosen.to_dict("records"):
+        low, high = r["low" + interval], r["high" + interval]
+        row[r["group"]] = f"{number(r['difference'], low, high, '+')} vs {label(r['baseline'])}"
     return row
 
 

@@ -96,15 +96,15 @@ DATASET_ARRAYS = [f"results/dataset/{group}_{part}.npy" for group, part in parts
 DATASET_INDEXES = [f"results/dataset/{group}_{part}.parquet" for group, part in parts(FOLDS)]
 
 
-def fold_files(which, suffix, folder="results"):
+def fold_files(which, suffix, regime_level=None):
     """The training input files (`suffix` .npy or .parquet) that the job's fold trains on
-    (`which` "train": a list, every other fold's) or tests on ("test"), in `folder`'s dataset
-    (a pattern of the job's wildcards for a regime's)."""
+    (`which` "train": a list, every other fold's) or tests on ("test"), in results/dataset
+    or, for a regime's job, in the dataset of its folder at `regime_level` (regime_folder)."""
 
     def files(wildcards):
         train, test = fold_parts(int(wildcards.fold), FOLDS)
         names = train if which == "train" else [test]
-        root = folder.format(**dict(wildcards.items()))
+        root = regime_folder(regime_level, wildcards) if regime_level else "results"
         return [f"{root}/dataset/{wildcards.group}_{name}{suffix}" for name in names]
 
     return files
@@ -193,6 +193,7 @@ REGIMES = Paramspace(regime_table())  # wildcard_pattern: threshold~{threshold}/
 LABELS_DIR = "regimes/threshold~{threshold}"
 SETS_DIR = f"{LABELS_DIR}/max_angle_deg~{{max_angle_deg}}"
 REGIME_DIR = f"{SETS_DIR}/flip_rate~{{flip_rate}}/flip_unit~{{flip_unit}}"
+REGIME_LEVELS = {LABELS_DIR: 1, SETS_DIR: 2, REGIME_DIR: 4}  # the columns each folder names
 REGIME_METHODS = config["regimes"]["methods"]
 REGIME_GROUPS = config["regimes"]["groups"]
 
@@ -213,14 +214,32 @@ def regime_stage_config(*keys):
     return lambda wildcards: stage_config(*keys, of=regime_config(wildcards))
 
 
+def regime_folder(level, wildcards):
+    """The folder of the job's regime files at `level` (LABELS_DIR, SETS_DIR or REGIME_DIR):
+    results/ itself where the regime's settings of that level are the config's own, so a
+    regime shares the main run's labels, sets or training instead of making copies of them."""
+    values = {column: wildcards[column] for column in regimes.COLUMNS[: REGIME_LEVELS[level]]}
+    if regimes.with_regime(config, values) == config:
+        return "results"
+    return f"results/{level.format(**values)}"
+
+
+def regime_file(level, path):
+    """`path` in the job's regime folder at `level` (regime_folder)."""
+    return lambda wildcards: f"{regime_folder(level, wildcards)}/{path}"
+
+
 def regime_jobs(pattern):
-    """`pattern` (under a regime's folder) of every training job of the regime."""
-    return expand(
-        f"results/{REGIME_DIR}/{pattern}",
-        method=REGIME_METHODS,
-        group=REGIME_GROUPS,
-        standoff=0,
-        fold=range(FOLDS),
-        seed=config["training"]["seeds"],
-        allow_missing=True,
-    )
+    """`pattern` (under a training folder) of every training job of the job's regime."""
+
+    def files(wildcards):
+        return expand(
+            f"{regime_folder(REGIME_DIR, wildcards)}/{pattern}",
+            method=REGIME_METHODS,
+            group=REGIME_GROUPS,
+            standoff=0,
+            fold=range(FOLDS),
+            seed=config["training"]["seeds"],
+        )
+
+    return files

@@ -1,8 +1,9 @@
 # The regime study (docs/regimes.md; not part of `all`): `snakemake -j2 regimes` trains and
 # evaluates each row of regimes.table on the run's own data. A regime's folders nest by what
 # its settings change, so regimes share every file they do not change: the labels and split
-# by threshold, the sets by threshold and view angle, training onward by all four; nothing
-# upstream of binarize (the simulation) is redone.
+# by threshold, the sets by threshold and view angle, training onward by all four; where a
+# level's settings are the config's own, the main run's files (results/dataset, the main
+# training) are used, never copied. Nothing upstream of binarize (the simulation) is redone.
 use rule binarize as regime_binarize with:
     output:
         out=f"results/{LABELS_DIR}/dataset/labels.parquet",
@@ -31,8 +32,8 @@ use rule sets as regime_sets with:
     input:
         index=expand("results/templates/{object}.parquet", object=OBJECTS.index),
         templates=expand("results/templates/{object}.npz", object=OBJECTS.index),
-        labels=f"results/{LABELS_DIR}/dataset/labels.parquet",
-        split=f"results/{LABELS_DIR}/dataset/split.csv",
+        labels=regime_file(LABELS_DIR, "dataset/labels.parquet"),
+        split=regime_file(LABELS_DIR, "dataset/split.csv"),
     output:
         arrays=[f"results/{SETS_DIR}/dataset/{group}_{part}.npy" for group, part in parts(FOLDS)],
         indexes=[
@@ -51,10 +52,10 @@ use rule sets as regime_sets with:
 
 use rule train as regime_train with:
     input:
-        train_templates=fold_files("train", ".npy", f"results/{SETS_DIR}"),
-        train_index=fold_files("train", ".parquet", f"results/{SETS_DIR}"),
-        test_templates=fold_files("test", ".npy", f"results/{SETS_DIR}"),
-        test_index=fold_files("test", ".parquet", f"results/{SETS_DIR}"),
+        train_templates=fold_files("train", ".npy", SETS_DIR),
+        train_index=fold_files("train", ".parquet", SETS_DIR),
+        test_templates=fold_files("test", ".npy", SETS_DIR),
+        test_index=fold_files("test", ".parquet", SETS_DIR),
     output:
         model=f"results/{REGIME_DIR}/models/{TRAINING_JOBS}.model",
         metrics=f"results/{REGIME_DIR}/metrics/{TRAINING_JOBS}.json",

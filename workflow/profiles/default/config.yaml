@@ -1,4 +1,5 @@
-# Local defaults, picked up automatically by `snakemake` (the workflow profile).
+# Local defaults: `snakemake --workflow-profile workflow/profiles/default ...` (Snakemake
+# looks for profiles/default beside the Snakefile only, so name it).
 cores: 2
 keep-going: true
 printshellcmds: false

@@ -58,7 +58,9 @@ def test_each_regime_gets_its_rows_in_the_table_and_figure(regime_run):
     assert set(table["group"]) <= set(GROUPS)
     assert table["ours_minus_cnn_verdict"].isin(["above 0", "below 0", "straddles 0",
                                                  "n/a"]).all()
-    assert "OURS − CNN" in (results / "regimes.md").read_text()
+    assert (table.loc[table["regime"] == BASE_DIR, "ours_minus_cnn_move"] == 0).all()
+    text = (results / "regimes.md").read_text()
+    assert "OURS − CNN" in text and "How the gap moves from the base regime" in text
     assert (results / "regimes.png").stat().st_size > 0
     # Both regimes have the config's threshold and angle: they read the main run's labels and
     # sets, no copies; the base regime's training is the main run's, so only its evaluation.
@@ -152,3 +154,27 @@ def test_a_regime_changes_only_its_settings_and_a_bad_table_is_named(config, tmp
     with pytest.raises(ValueError, match="regimes.tsv: the columns must be"):
         regimes.read_table(bad)
     assert len(regimes.read_table(ROOT / "config" / "regimes.tsv")) == 7
+
+
+def test_the_write_up_names_the_winning_regimes_and_the_moves_from_the_base(config):
+    from topgrasp import regimes
+
+    folders = [BASE_DIR, FLIPPED_DIR]
+    assert regimes.base_regime(config, folders) == BASE_DIR
+    assert regimes.base_regime(config, [FLIPPED_DIR]) == ""
+    rows = []
+    for regime, cnn, best, verdict in ((BASE_DIR, -0.02, -0.02, "straddles 0"),
+                                       (FLIPPED_DIR, 0.10, 0.05, "above 0")):
+        rows.append({"regime": regime, "label": regimes.regime_label(regime),
+                     "group": "medium", "best_baseline": "forest",
+                     "ours_minus_cnn_difference": cnn, "ours_minus_forest_difference": best,
+                     "ours_minus_best_difference": best, "ours_minus_best_low": best - 0.03,
+                     "ours_minus_best_high": best + 0.03, "ours_minus_best_verdict": verdict})
+    table = regimes.add_moves(pd.DataFrame(rows), BASE_DIR)
+    assert table["ours_minus_cnn_move"].round(2).tolist() == [0.0, 0.12]
+    text = regimes.verdict_text(table, BASE_DIR)
+    assert ("above zero in**: p > 0.9, 70°, flips 20% per grasp, Medium "
+            "(+0.05 [+0.02, +0.08] vs Forest)") in text
+    assert "**Below zero in**: no regime and group" in text
+    assert "| p > 0.9, 70°, flips 20% per grasp | Medium | +0.12 | +0.07 |" in text
+    assert "move" not in regimes.verdict_text(table, "")  # no base: no moves

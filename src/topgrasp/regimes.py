@@ -65,11 +65,23 @@ STAGE = Stage(live=True, files={
 def add_arguments(parser) -> None:
     parser.add_argument("--regimes", nargs="+", required=True,
                         help="each regime's folder under results/regimes/")
+    parser.add_argument("--base", default="",
+                        help="the regime of the config's own settings (base_regime), if any")
+
+
+def regime_values(regime: str) -> dict:
+    """`threshold~0.9/max_angle_deg~70/...` as {"threshold": "0.9", "max_angle_deg": "70"...}."""
+    return dict(part.split("~", 1) for part in regime.split("/"))
+
+
+def base_regime(config: dict, regimes) -> str:
+    """The first of `regimes` (folders) whose settings are the config's own, else ""."""
+    return next((r for r in regimes if with_regime(config, regime_values(r)) == config), "")
 
 
 def regime_label(regime: str) -> str:
     """`threshold~0.9/max_angle_deg~70/flip_rate~0.2/flip_unit~grasp` as a short label."""
-    value = dict(part.split("~", 1) for part in regime.split("/"))
+    value = regime_values(regime)
     flips = ("no flips" if float(value["flip_rate"]) == 0
              else f"flips {float(value['flip_rate']):.0%} per {value['flip_unit']}")
     return f"p > {value['threshold']}, {value['max_angle_deg']}°, {flips}"
@@ -115,6 +127,42 @@ def markdown_table(table: pd.DataFrame) -> str:
             cells.append(f"{number(value, low, high, '+')} ({verdict})")
         cells[2] += f" vs {label(r.best_baseline)}" if r.best_baseline else ""
         lines.append(f"| {r.label} | {r.group.capitalize()} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def add_moves(table: pd.DataFrame, base: str) -> pd.DataFrame:
+    """`table` with `ours_minus_{cnn,forest,best}_move`: each difference less the base
+    regime's in the same group (NaN without a base regime)."""
+    table = table.copy()
+    for name in (*PAIRS, "best"):
+        column = f"ours_minus_{name}_difference"
+        of_base = table[table["regime"] == base].set_index("group")[column]
+        table[f"ours_minus_{name}_move"] = table[column] - table["group"].map(of_base)
+    return table
+
+
+def verdict_text(table: pd.DataFrame, base: str) -> str:
+    """Where OURS − best baseline lies above (and below) zero, and how OURS − CNN and
+    OURS − best baseline move from the base regime, regime by regime."""
+    def cells(rows):
+        found = [f"{r.label}, {r.group.capitalize()} ("
+                 + number(r.ours_minus_best_difference, r.ours_minus_best_low,
+                          r.ours_minus_best_high, "+")
+                 + f" vs {label(r.best_baseline)})" for r in rows.itertuples()]
+        return "; ".join(found) or "no regime and group"
+
+    verdict = table["ours_minus_best_verdict"]
+    lines = [f"**OURS − best baseline lies above zero in**: {cells(table[verdict == 'above 0'])}.",
+             "", f"**Below zero in**: {cells(table[verdict == 'below 0'])}; "
+             "every other regime and group straddles zero.", ""]
+    if base:
+        lines += [f"**How the gap moves from the base regime** ({regime_label(base)}; "
+                  "point estimates, each difference's interval in the table above):", "",
+                  "| regime | group | OURS − CNN, move | OURS − best baseline, move |",
+                  "|---|---|---|---|"]
+        lines += [f"| {r.label} | {r.group.capitalize()} | {r.ours_minus_cnn_move:+.2f} | "
+                  f"{r.ours_minus_best_move:+.2f} |"
+                  for r in table[table["regime"] != base].itertuples()]
     return "\n".join(lines) + "\n"
 
 
@@ -169,8 +217,11 @@ def run(args) -> Logged:
         rows += regime_rows(regime, pd.read_parquet(sets), io.read_csv(summary),
                             io.read_csv(differences), settings, args.config["seed"])
     table = pd.DataFrame(rows)
+    if len(table):
+        table = add_moves(table, args.base)
     io.write_csv(args.csv, table)
-    text = markdown_table(table) if len(table) else "No regime has test sets.\n"
+    text = (markdown_table(table) + "\n" + verdict_text(table, args.base) if len(table)
+            else "No regime has test sets.\n")
     io.write_text(args.md, text)
     print(text)
     plot(table, args.png)

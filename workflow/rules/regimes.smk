@@ -99,7 +99,7 @@ rule regimes_report:
             regime=REGIMES.instance_patterns,
         ),
     output:
-        csv="results/regimes.csv",
+        csv=report("results/regimes.csv", caption="../report/regimes_table.rst", category="Regimes"),
         md="results/regimes.md",
         png=report("results/regimes.png", caption="../report/regimes.rst", category="Regimes"),
     log:
@@ -110,9 +110,10 @@ rule regimes_report:
         config=stage_config("evaluation", "regimes"),
         files=stage_files,
         regimes=list(REGIMES.instance_patterns),
+        base=regimes.base_regime(config, REGIMES.instance_patterns),
     shell:
         "topgrasp regimes --config {params.config:q} --rule regimes_report {params.files}"
-        " --regimes {params.regimes:q} > {log:q} 2>&1"
+        " --regimes {params.regimes:q} --base {params.base:q} > {log:q} 2>&1"
 
 
 rule regimes:

@@ -28,6 +28,7 @@ BENCHMARKS = [
     ("Training step against its bound", "bench_step_bound.py"),
     ("Training job cost", "bench_train_cost.py"),
     ("Parallel scaling", "bench_scaling.py"),
+    ("Snakemake's scheduler", "bench_scheduler.py"),
     ("Scale model", "scale_model.py"),
 ]
 

@@ -9,3 +9,8 @@ rerun-triggers: [mtime, params, input, code]
 # config's) Snakemake's own process spends more CPU per finished job with it than with
 # greedy (docs/benchmarks.md, "Scheduler").
 scheduler: greedy
+# Snakemake re-enters its scheduling loop once a max-jobs-per-timespan window (default 100/1s)
+# even when no job has finished, and each pass stats every waiting job's inputs: a third of a
+# core on the study. Once per 10 s costs about a tenth of that and at most one window of wall
+# time a run (benchmarks/bench_scheduler.py, docs/benchmarks.md "Scheduler").
+max-jobs-per-timespan: 1000/10s

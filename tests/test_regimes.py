@@ -175,6 +175,6 @@ def test_the_write_up_names_the_winning_regimes_and_the_moves_from_the_base(conf
     text = regimes.verdict_text(table, BASE_DIR)
     assert ("above zero in**: p > 0.9, 70°, flips 20% per grasp, Medium "
             "(+0.05 [+0.02, +0.08] vs Forest)") in text
-    assert "**Below zero in**: no regime and group" in text
+    assert "**Below zero in**: no regime and group; 1 of the 2 straddle zero." in text
     assert "| p > 0.9, 70°, flips 20% per grasp | Medium | +0.12 | +0.07 |" in text
     assert "move" not in regimes.verdict_text(table, "")  # no base: no moves

@@ -154,7 +154,7 @@ def verdict_text(table: pd.DataFrame, base: str) -> str:
     verdict = table["ours_minus_best_verdict"]
     lines = [f"**OURS − best baseline lies above zero in**: {cells(table[verdict == 'above 0'])}.",
              "", f"**Below zero in**: {cells(table[verdict == 'below 0'])}; "
-             "every other regime and group straddles zero.", ""]
+             f"{(verdict == 'straddles 0').sum()} of the {len(table)} straddle zero.", ""]
     if base:
         lines += [f"**How the gap moves from the base regime** ({regime_label(base)}; "
                   "point estimates, each difference's interval in the table above):", "",

@@ -25,6 +25,20 @@ adds this code's ("after"):
 | simulate | hypotheses x trials |
 | templates | views x hypotheses |
 | train (per job) | its optimizer steps (CNN-type methods), else its training templates |
+| execute (per job) | the trials it executes: its distinct picks not executed before x trials |
+| closed_loop (per job) | the trials it executes: distinct hand poses a view x views x trials |
+
+simulate's trials are those the run made (the trained stand-offs' grasps; read from the
+measured run's robustness files, so a run made before only the trained stand-offs were
+simulated is measured right). execute and the closed loop cost a fixed part plus a part that
+grows with their trials, a line through the measured jobs: a job's trials come from its log
+("M grasps executed here": the shared store of executed grasps) or, in a run made before
+the store, from its picks. A target's picks are its test sets (the measured sets per test
+object of each group, scaled by views) x stand-offs x (methods x seeds + the 2 references),
+of which the measured run's share is distinct; the closed loop's, its test objects x
+`closed_loop.views` x (methods + 1) a (stand-off, seed), of which the measured share of
+distinct poses. `--code before` projects a target as the code before the store did (both
+stand-offs simulated, every pick executed): the figures to check against a run made then.
 
 Per-object costs spread widely (bench_population.py: a simulate job costs what its object's
 successful trials cost), and a target's objects are not mixed like the measured ones (the
@@ -46,11 +60,13 @@ measured ones per training object.
 Disk is scaled the same way from the sizes of each output folder. Prints Markdown tables.
 
     python benchmarks/scale_model.py [--results results] [--measured config/config.yaml]
-        [--target config/study.yaml config/paper.yaml]
+        [--target config/study.yaml config/paper.yaml] [--code before]
+        [--check execute=5887 closed_loop=2882 ...]   (measured job-seconds of the last target)
 """
 
 import argparse
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +74,7 @@ import pandas as pd
 
 from topgrasp import methods
 from topgrasp.config import load_config_file
+from topgrasp.grasps import POSE_COLUMNS
 from topgrasp.methods.cnn import steps
 from topgrasp.sources import GROUPS, list_objects
 
@@ -65,18 +82,28 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA_STAGES = ("preprocess", "render", "grasps", "simulate", "templates")
 
 
-def work(config: dict) -> dict:
-    """Units of work per object (per job for train) of each stage under `config`."""
+def work(config: dict, simulated_standoffs: int | None = None) -> dict:
+    """Units of work per object (per job for train) of each data stage under `config`;
+    simulate tries the grasps of `simulated_standoffs` stand-offs (default: the trained)."""
     views = config["views"]["count"]
     hypotheses = config["grasps"]["contact_points"] * config["grasps"]["rolls"] * 2
+    tried = hypotheses / 2 * (simulated_standoffs or len(config["training"]["standoffs"]))
     return {"preprocess": 1.0, "render": views, "grasps": hypotheses,
-            "simulate": hypotheses * config["simulation"]["trials"],
+            "simulate": tried * config["simulation"]["trials"],
             "templates": views * hypotheses, "train": 1.0}
 
 
+def simulated_trials(results: Path) -> float | None:
+    """Trials per object that the measured run's simulate jobs made (None: no files)."""
+    files = sorted((results / "robustness").glob("*.parquet"))
+    if not files:
+        return None
+    return sum(pd.read_parquet(f, columns=["trials"])["trials"].sum() for f in files) / len(files)
+
+
 # Output folder -> the stage whose work its size follows.
-DISK = {"meshes": "preprocess", "views": "render", "grasps": "grasps", "labels": "simulate",
-        "templates": "templates", "dataset": "templates"}
+DISK = {"meshes": "preprocess", "views": "render", "grasps": "grasps",
+        "robustness": "simulate", "templates": "templates", "dataset": "templates"}
 
 
 def training_jobs(config: dict) -> list:
@@ -150,6 +177,104 @@ def project_training(seconds: pd.Series, results: Path, measured: dict,
                      for fixed, per_work in [fits.get(method, overall)]])
 
 
+def line_fit(work: np.ndarray, seconds: np.ndarray) -> tuple[float, float]:
+    """(fixed, per unit of work) of a line through the jobs; through zero where the line
+    would not have both parts positive (or all jobs did the same work)."""
+    if len(set(work)) > 1:
+        slope, intercept = np.polyfit(work, seconds, 1)
+        if slope > 0 and intercept > 0:
+            return intercept, slope
+    return 0.0, seconds.sum() / max(work.sum(), 1e-9)
+
+
+def execute_trials(results: Path, seconds: pd.Series, trials: int) -> pd.Series:
+    """The trials each measured execute job made: its log's "M grasps executed here" x
+    trials (the store), else (a run before the store) its picks x trials."""
+    logs = results.parent / "logs" / "execute"
+    done = {}
+    for job in seconds.index:
+        log = logs / f"{job}.log"
+        said = re.search(r"(\d+) grasps executed here", log.read_text()) if log.exists() else None
+        if said:
+            done[job] = int(said.group(1)) * trials
+            continue
+        # {method}_{group}_standoff{s}_fold{f}_seed{n}, or references_{group}_..._fold{f}
+        method = "references" if job.startswith("references_") else job.rsplit("_", 4)[0]
+        path = results / "execution" / method / f"{job.removeprefix(method + '_')}.parquet"
+        done[job] = len(pd.read_parquet(path, columns=["set"])) * trials
+    return pd.Series(done)
+
+
+def closed_loop_trials(results: Path, seconds: pd.Series, shared: bool) -> pd.Series:
+    """The trials each measured closed-loop job made: its picks' trials, once per distinct
+    hand pose of a view where the run shares them (`shared`)."""
+    done = {}
+    for job in seconds.index:
+        table = pd.read_parquet(results / "closed_loop" / f"{job}.parquet")
+        if shared:
+            table = table.drop_duplicates(["set", *POSE_COLUMNS])
+        done[job] = table["trials"].sum()
+    return pd.Series(done)
+
+
+def distinct_shares(results: Path) -> tuple[float, float]:
+    """The measured run's share of distinct executed picks (per object and grasp) and of
+    distinct closed-loop poses (per view), among all picks."""
+    executed = pd.read_csv(results / "execution.csv")
+    picks = executed.drop_duplicates(["object", "grasp_id"])
+    loop = pd.concat([pd.read_parquet(f) for f in sorted((results / "closed_loop")
+                                                          .glob("*.parquet"))])
+    chosen = loop[loop["hypotheses"] > 0]
+    poses = chosen.drop_duplicates(["group", "standoff", "fold", "seed", "set",
+                                    *POSE_COLUMNS])
+    return len(picks) / len(executed), len(poses) / max(len(chosen), 1)
+
+
+def test_objects(config: dict) -> pd.Series:
+    """Test objects per group: every object once with folds, else the test fraction."""
+    groups = list_objects(config)["group"].value_counts().reindex(GROUPS, fill_value=0)
+    return groups if config["split"]["folds"] > 1 else groups * config["split"]["test_fraction"]
+
+
+def project_execution(results: Path, measured: dict, target: dict, shared: bool) -> dict:
+    """Projected seconds of the target's execute and closed-loop jobs ({stage: array}), each
+    a line through the measured jobs' trials (execute_trials, closed_loop_trials); `shared`:
+    the target executes each distinct pick once (the store), in the measured run's share."""
+    stats = pd.read_csv(results / "dataset" / "stats.csv")
+    measured_tests = test_objects(measured)
+    parts = stats if measured["split"]["folds"] > 1 else stats[stats["split"] == "test"]
+    sets_per_object = (parts.groupby("group")["sets"].sum() / measured_tests
+                       ).reindex(GROUPS).fillna(0)
+    target_sets = (sets_per_object * test_objects(target) * target["views"]["count"]
+                   / measured["views"]["count"])
+    training = target["training"]
+    n_methods = len(methods.configured(training))
+    standoffs, seeds = len(training["standoffs"]), len(training["seeds"])
+    folds, trials = target["split"]["folds"], target["execution"]["trials"]
+    out = {}
+    seconds = job_seconds(results, "execute")
+    if seconds.empty:  # a run that stopped before execution
+        return out
+    execute_share, pose_share = distinct_shares(results) if shared else (1.0, 1.0)
+    measured_trials = measured["execution"]["trials"]
+    fixed, per_trial = line_fit(execute_trials(results, seconds, measured_trials).reindex(
+        seconds.index).to_numpy(float), seconds.to_numpy())
+    jobs = len(GROUPS) * standoffs * folds * (n_methods * seeds + 1)
+    picks = target_sets.sum() * standoffs * (n_methods * seeds + 2)
+    total = jobs * fixed + per_trial * picks * execute_share * trials
+    out["execute"] = np.full(jobs, total / jobs)
+    seconds = job_seconds(results, "closed_loop")
+    measured_shared = (results / "execution" / "trials").is_dir()
+    fixed, per_trial = line_fit(closed_loop_trials(results, seconds, measured_shared).reindex(
+        seconds.index).to_numpy(float), seconds.to_numpy())
+    jobs = len(GROUPS) * standoffs * folds * seeds
+    loop_trials = (test_objects(target).sum() * target["closed_loop"]["views"] * standoffs
+                   * seeds * (n_methods + 1) * pose_share * trials)
+    total = jobs * fixed + per_trial * loop_trials
+    out["closed_loop"] = np.full(jobs, total / jobs)
+    return out
+
+
 def folder_bytes(path: Path) -> int:
     return sum(f.stat().st_size for f in path.rglob("*") if f.is_file())
 
@@ -176,21 +301,27 @@ def project_stage(variable: pd.Series, fixed: float, factor: float, measured_kin
 
 
 def project(results: Path, measured: dict, target: dict, fixed: dict,
-            measured_fixed: dict) -> tuple:
+            measured_fixed: dict, code: str = "after") -> tuple:
     measured_kinds, target_kinds = kinds(measured), kinds(target)
-    w_measured, w_target = work(measured), work(target)
+    w_measured = work(measured)
+    w_measured["simulate"] = simulated_trials(results) or w_measured["simulate"]
+    w_target = work(target, simulated_standoffs=2 if code == "before" else None)
+    executions = project_execution(results, measured, target, shared=code == "after")
     rows = []
-    for stage in w_measured:
+    for stage in [*w_measured, *executions]:
         seconds = job_seconds(results, stage)
         if seconds.empty:
             continue
-        factor = w_target[stage] / w_measured[stage]
+        factor = w_target[stage] / w_measured[stage] if stage in w_measured else np.nan
         row = {"stage": stage, "jobs measured": len(seconds),
                "s per job: median": seconds.median(),
                "p90": seconds.quantile(0.9), "max": seconds.max(),
                "core-h measured": seconds.sum() / 3600, "work factor": factor}
         if stage == "train":
             projected = project_training(seconds, results, measured, target)
+            longest = projected.max()
+        elif stage in executions:
+            projected = executions[stage]
             longest = projected.max()
         else:
             f = fixed.get(stage, 0.0)
@@ -232,6 +363,11 @@ def main() -> None:
                         help="fixed cost per stage, written by bench_startup.py")
     parser.add_argument("--measured-code", choices=("before", "after"), default="after",
                         help="which code made the measured run: its fixed cost is taken off")
+    parser.add_argument("--code", choices=("before", "after"), default="after",
+                        help="project the targets as this code does (before: both stand-offs "
+                             "simulated, every pick executed)")
+    parser.add_argument("--check", nargs="*", default=[], metavar="STAGE=SECONDS",
+                        help="measured job-seconds of the last target, to print the error")
     args = parser.parse_args()
     measured = load_config_file(args.measured)
     startup = Path(args.startup)
@@ -243,7 +379,7 @@ def main() -> None:
     for target_path in args.target:
         target = load_config_file(target_path)
         table, disk, n_measured, n_target = project(Path(args.results), measured, target,
-                                                    fixed, measured_fixed)
+                                                    fixed, measured_fixed, args.code)
         print(f"Measured: {Path(args.measured).name} ({n_measured} objects) in "
               f"{shown(args.results)}; "
               f"projected: {Path(target_path).name} ({n_target} objects).\n")
@@ -259,6 +395,18 @@ def main() -> None:
         print(disk.to_markdown(index=False, floatfmt=".3g"))
         print(f"\nProjected disk: {disk['GB target'].sum():.0f} GB (measured run: "
               f"{disk['GB measured'].sum():.2f} GB).\n")
+    if args.check:
+        print_check(table, dict(item.split("=") for item in args.check))
+
+
+def print_check(table: pd.DataFrame, measured: dict) -> None:
+    """The projection of each stage against its measured job-seconds."""
+    projected = table.set_index("stage")["core-h target"] * 3600
+    rows = [{"stage": stage, "measured job-s": float(seconds),
+             "projected job-s": projected[stage],
+             "error": f"{projected[stage] / float(seconds) - 1:+.0%}"}
+            for stage, seconds in measured.items()]
+    print(pd.DataFrame(rows).to_markdown(index=False, floatfmt=".0f"))
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ from helpers import BOX, box_inertia, grasp_table, top_face_grasps, write_urdf
 
 from topgrasp import tables
 from topgrasp.config import load_config
-from topgrasp.execute import execute_picks, method_picks, reference_picks
+from topgrasp.execute import TrialStore, execute_picks, method_picks, reference_picks
 from topgrasp.simulate import simulate_grasps
 
 CONFIG = load_config({"execution": {"trials": 10}})
@@ -65,6 +65,24 @@ def test_the_same_grasp_gets_the_same_trials_whichever_set_picks_it(box):
     assert 0 < mixed["success"].iloc[0] < 30
     assert other["success"].iloc[0] != mixed["success"].iloc[0] or \
         other["slipped"].iloc[0] != mixed["slipped"].iloc[0]
+
+
+def test_two_methods_picking_the_same_grasp_cause_one_execution_of_it(box, tmp_path):
+    urdf, grasps, _ = box
+    objects = {"box": (urdf, grasps, 5)}
+    first = TrialStore(tmp_path / "trials")  # one method's job, then another's
+    alone = execute_picks(picks(0, 2), objects, CONFIG, first)
+    assert first.tried == 2
+    second = TrialStore(tmp_path / "trials")
+    shared = execute_picks(picks(2, 1, 1), objects, CONFIG, second)
+    assert second.tried == 1  # grasp 2 came from the store, grasp 1 was tried once
+    pd.testing.assert_frame_equal(alone, execute_picks(picks(0, 2), objects, CONFIG))
+    pd.testing.assert_frame_equal(shared, execute_picks(picks(2, 1, 1), objects, CONFIG))
+    # Another setting the trials depend on: the store does not answer for it.
+    longer = load_config({"execution": {"trials": 4}})
+    third = TrialStore(tmp_path / "trials")
+    assert execute_picks(picks(2), objects, longer, third)["trials"].tolist() == [4]
+    assert third.tried == 1
 
 
 def test_method_picks_are_the_top_ranked_grasp_of_each_test_set_with_its_tau():

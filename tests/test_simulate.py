@@ -127,6 +127,19 @@ def test_same_seed_gives_identical_labels_and_bytes(box_urdf, tmp_path):
     assert (tmp_path / "a.parquet").read_bytes() == (tmp_path / "b.parquet").read_bytes()
 
 
+def test_a_standoff_left_out_gets_no_trial_and_the_other_the_same_labels(box_urdf):
+    # Stand-off 0 and 0.02 m (standoff_id 1) at a centred and an off-centre contact.
+    contacts = [[0.0, 0.06, 0.0], [0.0, 0.06, 0.0], [0.015, 0.06, 0.0], [0.015, 0.06, 0.0]]
+    grasps = grasp_table(contacts, np.tile([0.0, 1.0, 0.0], (4, 1)), 0.0, [0.0, 0.02] * 2)
+    config = cfg(simulation={"trials": 3, "position_noise": 0.01})
+    both = simulate_grasps(box_urdf, grasps, config, rng(5), progress=False)
+    near = simulate_grasps(box_urdf, grasps, config, rng(5), progress=False, standoffs=[0])
+    pd.testing.assert_frame_equal(near.iloc[::2], both.iloc[::2])
+    far = near.iloc[1::2]
+    assert (far[["trials", "valid", *OUTCOMES]] == 0).all().all() and far["p"].isna().all()
+    assert both["trials"].tolist() == [3] * 4
+
+
 def test_perturbations_follow_the_seed():
     draws = perturbations(4, CONFIG, rng(3))
     again = perturbations(4, CONFIG, rng(3))

@@ -352,6 +352,19 @@ def test_smoke_run_executes_every_pick_and_the_oracle_is_never_beaten(smoke_runs
 
 
 @pytest.mark.slow
+def test_each_distinct_pick_of_a_run_is_executed_once(smoke_runs):
+    """The methods and references that pick the same grasp share one execution of it: the
+    execute jobs' logs add up to the run's distinct picks."""
+    run = smoke_runs[0]
+    executed = pd.read_csv(run / "results" / "execution.csv")
+    distinct = executed.drop_duplicates(["object", "grasp_id"])
+    assert len(distinct) < len(executed)  # the smoke run's methods do share picks
+    said = [re.search(r"(\d+) grasps executed here", path.read_text())
+            for path in (run / "logs" / "execute").glob("*.log")]
+    assert all(said) and sum(int(m.group(1)) for m in said) == len(distinct)
+
+
+@pytest.mark.slow
 def test_number_of_views_reruns_rendering_onward_not_meshes_or_simulation(smoke_runs):
     rerun = jobs_to_run(smoke_runs[0], views={"count": 4})
     assert set(rerun) == {"render", "templates", "sets", "train", "evaluate", "execute",

@@ -7,7 +7,8 @@ segmented cloud and its camera pose go on, into `topgrasp predict`'s own code: t
 candidates (contact points on the cloud, normals estimated from the cloud, templates as in
 training) and, for each trained model of the job, its top-scoring grasp. That hand pose is
 executed `execution.trials` times as the execute stage does, the perturbations drawn from
-SeedSequence([object seed, 4, view]): every model meets the same trials at the same view.
+SeedSequence([object seed, 4, view]): every model meets the same trials at the same view,
+so a grasp that several models return is tried once and its outcomes shared.
 The reference `random` executes a uniformly random candidate of the same cloud
 (SeedSequence([object seed, 5, view])); topgrasp.streams lists every stream.
 
@@ -116,18 +117,31 @@ def object_loop(name: str, mesh, seed: int, models: list, config: dict,
                 picks = picks_of_view(models, found, seed, v)
             except ValueError:  # no candidate in this cloud
                 picks = no_candidate(models)
+            tried = {}  # pose -> counts: models that return the same grasp share its trials
             for pick in picks:
                 counts = dict.fromkeys(OUTCOMES, 0)
                 if pick["hypotheses"]:
-                    rng = np.random.default_rng([seed, TRIAL_STREAM, v])
-                    for outcome in perturbed_trials(sim, Grasp.from_row(pick), rng, trials,
-                                                    config):
-                        counts[outcome] += 1
+                    pose = tuple(pick[key] for key in POSE_COLUMNS)
+                    if pose not in tried:
+                        tried[pose] = view_trials(sim, pick, seed, v, trials, config)
+                    counts = tried[pose]
                 done = sum(counts.values())
                 rows.append({**pick, "set": f"{name}/{v}", "object": name, "view": v,
                              "trials": done, **counts,
                              "success_rate": counts[Outcome.SUCCESS] / done if done else 0.0})
     return rows
+
+
+def view_trials(sim: GraspSimulator, pick: dict, seed: int, view: int, trials: int,
+                config: dict) -> dict:
+    """{outcome: count} of `trials` attempts at a pick's pose, perturbed from
+    SeedSequence([object seed, TRIAL_STREAM, view]): every pose at a view meets the same
+    perturbations, so one pose is tried once per view whichever models return it."""
+    counts = dict.fromkeys(OUTCOMES, 0)
+    rng = np.random.default_rng([seed, TRIAL_STREAM, view])
+    for outcome in perturbed_trials(sim, Grasp.from_row(pick), rng, trials, config):
+        counts[outcome] += 1
+    return counts
 
 
 def run(args) -> Logged:

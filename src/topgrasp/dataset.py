@@ -2,7 +2,8 @@
 
 - binarize: y = +1 where p > threshold (paper: 0.9), else −1 (NaN p, no valid trial, is −1);
 - split: objects, never views, go to train or test within each group, seeded and stratified
-  by whether the object has any positive grasp; or, with `split.folds` = k > 1, into k folds
+  by whether the object has any positive grasp (at the simulated stand-offs, the trained
+  ones); or, with `split.folds` = k > 1, into k folds
   (every object a test object of exactly one fold, the others its training objects);
 - sets: a hypothesis set is the templates of one view of one object whose normal-to-view
   angle is at most `max_angle_deg`; each hypothesis carries the labels (y) and robustness
@@ -136,6 +137,7 @@ def statistics(table: pd.DataFrame, group: str, split: str, objects: int) -> dic
     sets = table.drop_duplicates("set")
     n = len(table)
     positives = int((table["y0"] > 0).sum())
+    simulated = bool(table["p1"].notna().any())
     return {
         "group": group, "split": split, "objects": objects, "sets": len(sets),
         "hypotheses": n, "positives": positives,
@@ -144,8 +146,9 @@ def statistics(table: pd.DataFrame, group: str, split: str, objects: int) -> dic
         "sets_Iplus": int((sets["kind0"] == "+").sum()),
         "sets_Iminus": int((sets["kind0"] != "+").sum()),
         "sets_Iplusminus": int((sets["kind0"] == "+-").sum()),
-        "positives_standoff1": int((table["y1"] > 0).sum()),
-        "data_ratio_standoff1": float((table["y1"] > 0).mean()) if n else float("nan"),
+        # NaN where stand-off 1 has no valid trial (not simulated: training.standoffs).
+        "positives_standoff1": int((table["y1"] > 0).sum()) if simulated else float("nan"),
+        "data_ratio_standoff1": float((table["y1"] > 0).mean()) if simulated else float("nan"),
     }
 
 

@@ -12,8 +12,17 @@ in simulate). The draws come from SeedSequence([object seed, EXECUTION_STREAM, g
 never from the labels' stream (the object seed alone): so the same grasp meets the same
 trials whichever method picks it, and differences between methods are paired (common random
 numbers; topgrasp.streams lists every stream). Success rate of a pick = successes / trials;
-an invalid trial is not a success."""
+an invalid trial is not a success.
 
+Since a grasp's trials depend on nothing a method decides, each distinct grasp is tried once:
+the jobs of a run share a store of outcome counts, one file per object
+(`--store results/execution/trials`, TrialStore). A job tries only the grasps the store lacks,
+so the methods and references that pick the same grasp cost one execution of it, and a
+method whose training changed reruns its own execute job alone, trying only its new picks."""
+
+import fcntl
+import hashlib
+import json
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +55,8 @@ STAGE = Stage({
 
 
 def add_arguments(parser) -> None:
+    parser.add_argument("--store", type=Path,
+                        help="the shared store of executed grasps' outcomes (TrialStore)")
     parser.add_argument("--method", help="the job's method (with --scores)")
     parser.add_argument("--seed", type=int, default=-1, help="the job's seed (with --scores)")
     parser.add_argument("--group", required=True)
@@ -87,26 +98,117 @@ def reference_picks(index: pd.DataFrame, standoff: int, seeds: dict) -> dict:
             for name, pick in picks.items()}
 
 
-def execute_picks(picks: pd.DataFrame, objects: dict, config: dict) -> pd.DataFrame:
+def execute_picks(picks: pd.DataFrame, objects: dict, config: dict,
+                  store: "TrialStore | None" = None) -> pd.DataFrame:
     """Trial counts per pick (columns PICK_COLUMNS, trials, OUTCOMES..., success_rate), in
-    the order of `picks`. `objects`: name -> (urdf, grasps table, seed);
-    one simulator per object, for all its picks."""
+    the order of `picks`. `objects`: name -> (urdf, grasps table, seed). Each distinct grasp
+    is tried once, with one simulator per object, unless `store` already has it."""
     trials = int(config["execution"]["trials"])
     picks = picks.reset_index(drop=True)
-    counts = {outcome: np.zeros(len(picks), dtype=np.int64) for outcome in OUTCOMES}
-    for name, mine in picks.groupby("object", sort=True):
+    counts = np.zeros((len(picks), len(OUTCOMES)), dtype=np.int64)
+    names = sorted(picks["object"].unique())
+    for name in (store.in_turn(names) if store else names):
         urdf, grasps, seed = objects[name]
-        by_id = grasps.set_index("grasp_id")
-        with GraspSimulator(urdf, config) as sim:
-            for row, grasp_id in zip(mine.index, mine["grasp_id"], strict=True):
-                grasp = by_id.loc[int(grasp_id)]
-                rng = np.random.default_rng([int(seed), EXECUTION_STREAM, int(grasp_id)])
-                for outcome in perturbed_trials(sim, Grasp.from_row(grasp), rng, trials,
-                                                config):
-                    counts[outcome][row] += 1
-    out = picks[PICK_COLUMNS].assign(trials=trials, **counts)
+        rows = picks.index[picks["object"] == name]
+        ids = picks.loc[rows, "grasp_id"].astype(int)
+        context = store.context(urdf, grasps, seed, config) if store else ""
+        known = store.read(name, context) if store else {}
+        missing = sorted(set(ids) - set(known))
+        if missing:
+            by_id = grasps.set_index("grasp_id")
+            with GraspSimulator(urdf, config) as sim:
+                for grasp_id in missing:
+                    rng = np.random.default_rng([int(seed), EXECUTION_STREAM, grasp_id])
+                    outcomes = perturbed_trials(sim, Grasp.from_row(by_id.loc[grasp_id]), rng,
+                                                trials, config)
+                    known[grasp_id] = [outcomes.count(outcome) for outcome in OUTCOMES]
+            if store:
+                store.write(name, context, known)
+                store.tried += len(missing)
+        counts[rows] = [known[grasp_id] for grasp_id in ids]
+    out = picks[PICK_COLUMNS].assign(trials=trials, **dict(zip(OUTCOMES, counts.T, strict=True)))
     out["success_rate"] = out["success"] / trials
     return out
+
+
+class TrialStore:
+    """The outcome counts of the grasps a run has executed: `folder/{object}.parquet`, a row
+    per grasp (context, grasp_id, OUTCOMES...), shared by a run's execute jobs.
+
+    A row counts only under its context: the digest of everything the trials depend on (the
+    object's mesh folder, its grasps, its seed, the config's gripper, simulation and
+    execution blocks, and the package's code), so a store never answers for a changed hand,
+    mesh, setting or simulator. Each object's file is read and written under a lock
+    (`{object}.lock`, flock), so two jobs never try one grasp twice, even at once."""
+
+    def __init__(self, folder: Path):
+        self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.tried = 0  # the grasps this process executed (the others came from the store)
+
+    def in_turn(self, names: list):
+        """Each name of `names` with its object's lock held while the caller works on it; an
+        object another job holds is taken later, so two jobs work on different objects
+        where they can, and wait only when nothing else is left."""
+        pending, wait = list(names), False
+        while pending:
+            taken = False
+            for name in list(pending):
+                with open(self.folder / f"{name}.lock", "a") as lock:
+                    try:
+                        fcntl.flock(lock, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+                    except BlockingIOError:
+                        continue
+                    try:
+                        yield name
+                    finally:
+                        fcntl.flock(lock, fcntl.LOCK_UN)
+                pending.remove(name)
+                taken, wait = True, False
+            wait = not taken
+
+    @staticmethod
+    def context(urdf, grasps: pd.DataFrame, seed: int, config: dict) -> str:
+        digest = hashlib.sha256()
+        folder = Path(urdf).parent
+        for path in sorted(folder.rglob("*")):
+            if path.is_file():
+                digest.update(path.relative_to(folder).as_posix().encode())
+                digest.update(path.read_bytes())
+        digest.update(pd.util.hash_pandas_object(grasps, index=False).to_numpy().tobytes())
+        blocks = {key: config[key] for key in ("gripper", "simulation", "execution")}
+        digest.update(json.dumps([int(seed), blocks], sort_keys=True).encode())
+        digest.update(code_digest().encode())
+        return digest.hexdigest()
+
+    def read(self, name: str, context: str) -> dict:
+        """{grasp id: [count per OUTCOMES]} of `name` under `context`."""
+        path = self.folder / f"{name}.parquet"
+        if not path.exists():
+            return {}
+        rows = pd.read_parquet(path)
+        rows = rows[rows["context"] == context]
+        return dict(zip(rows["grasp_id"].tolist(), rows[list(OUTCOMES)].to_numpy().tolist(),
+                        strict=True))
+
+    def write(self, name: str, context: str, known: dict) -> None:
+        """`known` as the object's rows (rows of other contexts are dropped: stale)."""
+        ids = sorted(known)
+        table = pd.DataFrame([known[grasp_id] for grasp_id in ids], columns=list(OUTCOMES),
+                             dtype=np.int64)
+        table.insert(0, "grasp_id", np.asarray(ids, dtype=np.int64))
+        table.insert(0, "context", context)
+        io.write_parquet(self.folder / f"{name}.parquet", table)
+
+
+def code_digest() -> str:
+    """The digest of the package's source: a changed simulator invalidates every store."""
+    digest = hashlib.sha256()
+    package = Path(__file__).parent
+    for path in sorted(package.rglob("*.py")):
+        digest.update(path.relative_to(package).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
 
 
 def perturbed_trials(sim: GraspSimulator, grasp: Grasp, rng: np.random.Generator, trials: int,
@@ -118,10 +220,11 @@ def perturbed_trials(sim: GraspSimulator, grasp: Grasp, rng: np.random.Generator
             for offset, rotvec, scale in zip(offsets, rotvecs, friction, strict=True)]
 
 
-def executions(picks: pd.DataFrame, objects: dict, config: dict, **keys) -> pd.DataFrame:
+def executions(picks: pd.DataFrame, objects: dict, config: dict, store=None,
+               **keys) -> pd.DataFrame:
     """execute_picks of `picks`, with the job's keys (method, group, standoff, fold, seed) as
     columns (COLUMNS)."""
-    return execute_picks(picks, objects, config).assign(**keys)[COLUMNS]
+    return execute_picks(picks, objects, config, store).assign(**keys)[COLUMNS]
 
 
 def read_objects(args) -> dict:
@@ -136,20 +239,25 @@ def run(args) -> Logged:
     if (args.scores is None) == (args.test_index is None):
         raise SystemExit("topgrasp execute: give one of --scores and --test-index")
     objects = read_objects(args)
+    store = TrialStore(args.store) if args.store else None
     keys = {"group": args.group, "standoff": args.standoff, "fold": args.fold}
     if args.scores:
         table = executions(method_picks(pd.read_parquet(args.scores)), objects, args.config,
-                           method=args.method, seed=args.seed, **keys)
+                           store, method=args.method, seed=args.seed, **keys)
     else:
         index = pd.read_parquet(args.test_index)
         seeds = {name: seed for name, (_, _, seed) in objects.items()}
-        table = pd.concat([executions(picks, objects, args.config, method=name, seed=-1,
-                                      **keys)
+        table = pd.concat([executions(picks, objects, args.config, store, method=name,
+                                      seed=-1, **keys)
                            for name, picks in reference_picks(index, args.standoff,
                                                               seeds).items()],
                           ignore_index=True)
     io.write_parquet(args.out, table)
-    return Logged(metrics={"picks": len(table), **success_metrics(table, args)})
+    tried = {}
+    if store:
+        tried = {"tried": store.tried}
+        print(f"{len(table)} picks, {store.tried} grasps executed here, the others stored")
+    return Logged(metrics={"picks": len(table), **tried, **success_metrics(table, args)})
 
 
 def success_metrics(table: pd.DataFrame, args) -> dict:

@@ -18,7 +18,12 @@ object frame with the object floating free at the origin and gravity off:
 K trials per grasp: the first at the grasp pose, the others with the pose perturbed and the
 object's friction scaled at random. p = successes / valid trials (NaN when none is valid).
 The random stream comes from the object's own seed (topgrasp.sources.object_seed), so an
-object's labels do not depend on which other objects are in the run."""
+object's labels do not depend on which other objects are in the run.
+
+Only the grasps of the stand-offs the run uses are tried (`--standoffs`: training.standoffs
+and release.standoffs); the others keep their row with no trial (trials 0, p NaN). Every
+grasp's perturbations are drawn all the same, so a stand-off's labels are the same bytes
+whether or not the other one is simulated."""
 
 import math
 import sys
@@ -62,6 +67,8 @@ STAGE = Stage({"mesh": MESH_FOLDER, "grasps": Input("grasps parquet"),
 def add_arguments(parser) -> None:
     parser.add_argument("--object", required=True, help="object name (for the log)")
     parser.add_argument("--seed", type=int, required=True, help="the object's own seed")
+    parser.add_argument("--standoffs", type=int, nargs="+", choices=(0, 1), default=[0, 1],
+                        help="the stand-offs whose grasps are tried (the others get no trial)")
 
 
 def run(args) -> Logged:
@@ -76,7 +83,8 @@ def write_empty(args) -> Logged:
 
 def _simulate(args, grasps: pd.DataFrame) -> Logged:
     labels = simulate_grasps(f"{args.mesh}/object.urdf", grasps, args.config,
-                             np.random.default_rng(args.seed), args.object)
+                             np.random.default_rng(args.seed), args.object,
+                             standoffs=args.standoffs)
     io.write_parquet(args.out, labels)
     print(f"{args.object}: {len(labels)} grasps, {int(labels['success'].sum())} successful "
           f"trials of {int(labels['trials'].sum())}, mean p {labels['p'].mean():.3f}")
@@ -337,21 +345,25 @@ def lift_profile(sim: dict, dt: float) -> np.ndarray:
 
 
 def simulate_grasps(urdf_path, grasps: pd.DataFrame, config: dict, rng: np.random.Generator,
-                    object_name: str = "", progress: bool = True) -> pd.DataFrame:
-    """Labels (columns LABEL_COLUMNS, one row per grasp in order) for one object's grasps.
+                    object_name: str = "", progress: bool = True,
+                    standoffs=(0, 1)) -> pd.DataFrame:
+    """Labels (columns LABEL_COLUMNS, one row per grasp in order) for one object's grasps:
+    those of `standoffs` (by standoff_id) tried, the others with no trial.
 
     config: the validated config (keys gripper, simulation); rng: seeded with the object's
     own seed, so its labels do not depend on which other objects are in the run."""
-    k = config["simulation"]["trials"]
     n = len(grasps)
+    tried = (grasps["standoff_id"].isin(standoffs).to_numpy() if "standoff_id" in grasps
+             else np.ones(n, bool))
+    k = np.where(tried, config["simulation"]["trials"], 0)
     # Keyed by the column names: an Outcome (a StrEnum) finds its own.
     counts = {outcome: np.zeros(n, dtype=np.int64) for outcome in OUTCOMES}
-    if n:
+    if tried.any():
         positions, quats = pose_arrays(grasps)
-        offsets, rotvecs, friction = perturbations(n, config, rng)
+        offsets, rotvecs, friction = perturbations(n, config, rng)  # every grasp's, as always
         with GraspSimulator(urdf_path, config) as sim:
-            for g in tqdm(range(n), desc=object_name, unit="grasp", file=sys.stderr,
-                          disable=not progress):
+            for g in tqdm(np.flatnonzero(tried), desc=object_name, unit="grasp",
+                          file=sys.stderr, disable=not progress):
                 for pose, scale in trial_poses(Grasp(positions[g], quats[g]), offsets[g],
                                                rotvecs[g], friction[g]):
                     outcome, _ = sim.trial(pose, scale)
@@ -360,6 +372,6 @@ def simulate_grasps(urdf_path, grasps: pd.DataFrame, config: dict, rng: np.rando
     with np.errstate(invalid="ignore", divide="ignore"):
         p_success = np.where(valid > 0, counts[Outcome.SUCCESS] / valid, np.nan)
     grasp_id = grasps["grasp_id"].to_numpy(dtype=np.int64) if n else np.zeros(0, np.int64)
-    return pd.DataFrame({"grasp_id": grasp_id, "trials": np.full(n, k, dtype=np.int64),
+    return pd.DataFrame({"grasp_id": grasp_id, "trials": k.astype(np.int64),
                          "valid": valid.astype(np.int64), **counts,
                          "p": p_success.astype(np.float64)}, columns=list(LABEL_COLUMNS))

@@ -1,5 +1,10 @@
 # The pick of every test set, tried again in physics (docs/execution.md): each training job's
-# picks, and per (group, stand-off, fold) the oracle and random references.
+# picks, and per (group, stand-off, fold) the oracle and random references. All of them share
+# one store of executed grasps (topgrasp.execute.TrialStore): a grasp that several methods
+# pick is tried once, and a retrained method's job tries only its new picks.
+TRIAL_STORE = "results/execution/trials"
+
+
 rule execute:
     input:
         scores=f"results/scores/{TRAINING_JOBS}.parquet",
@@ -16,10 +21,11 @@ rule execute:
     params:
         config=stage_config("gripper", "simulation", "execution"),
         seeds=group_field("seed"),
+        store=TRIAL_STORE,
         wildcards=job_wildcards,
         files=stage_files,
     shell:
-        "topgrasp execute --config {params.config:q} --rule execute"
+        "topgrasp execute --config {params.config:q} --rule execute --store {params.store}"
         " --wildcards {params.wildcards:q} {params.files}"
         " --method {wildcards.method} --fold {wildcards.fold} --seed {wildcards.seed}"
         " --group {wildcards.group} --standoff {wildcards.standoff}"
@@ -42,10 +48,12 @@ rule execute_references:
     params:
         config=stage_config("gripper", "simulation", "execution"),
         seeds=group_field("seed"),
+        store=TRIAL_STORE,
         wildcards=job_wildcards,
         files=stage_files,
     shell:
         "topgrasp execute --config {params.config:q} --rule execute_references"
+        " --store {params.store}"
         " --wildcards {params.wildcards:q} {params.files}"
         " --group {wildcards.group} --standoff {wildcards.standoff} --fold {wildcards.fold}"
         " --seeds {params.seeds} > {log:q} 2>&1"

@@ -13,9 +13,13 @@ rule simulate:
     params:
         config=stage_config("gripper", "simulation"),
         seed=object_field("seed"),
+        # Only the trained stand-offs' grasps are tried (the labels of one do not depend on
+        # whether the other is simulated: topgrasp.simulate).
+        standoffs=sorted(config["training"]["standoffs"]),
         wildcards=job_wildcards,
         files=stage_files,
     shell:
         "topgrasp simulate --config {params.config:q} --rule simulate"
         " --wildcards {params.wildcards:q} {params.files}"
-        " --object {wildcards.object:q} --seed {params.seed} > {log:q} 2>&1"
+        " --object {wildcards.object:q} --seed {params.seed} --standoffs {params.standoffs}"
+        " > {log:q} 2>&1"

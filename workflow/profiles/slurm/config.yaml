@@ -1,6 +1,6 @@
 # SLURM profile (pip install snakemake-executor-plugin-slurm==2.8.0, not in environment.txt):
 #   snakemake --workflow-profile workflow/profiles/slurm all [--configfile config/smoke.yaml]
-# A workflow profile given with --workflow-profile replaces workflow/profiles/default, so the
+# A workflow profile given with --workflow-profile replaces profiles/default, so the
 # local defaults that also matter here are repeated below. Every job but `all` is an sbatch
 # job; try it on one machine with workflow/scripts/local_slurm.sh.
 executor: slurm

@@ -1,5 +1,6 @@
-# Local defaults: `snakemake --workflow-profile workflow/profiles/default ...` (Snakemake
-# looks for profiles/default beside the Snakefile only, so name it).
+# Local defaults, loaded by every `snakemake` run of this workflow: Snakemake picks up
+# profiles/default/ beside the Snakefile by itself (`--workflow-profile none` turns it off;
+# another --workflow-profile, e.g. workflow/profiles/slurm, replaces it).
 cores: 2
 keep-going: true
 printshellcmds: false

@@ -24,8 +24,13 @@ from topgrasp.config import load_config_file
 ROOT = Path(__file__).resolve().parents[1]
 DATA_STAGES = ("preprocess", "render", "grasps", "simulate", "templates")
 STAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ \d\d:\d\d:\d\d \d{4})\]$")
-COMPARED = ("meshes", "views", "grasps", "labels", "templates", "dataset", "table5.md",
-            "table5_standoff1.md", "catalog.csv")
+# What a run computes (results/summary.md holds the date and wall time; execution/trials is
+# the store of executed grasps, its layout not an output).
+COMPARED = ("catalog.csv", "meshes", "views", "grasps", "robustness", "templates", "dataset",
+            "scores", "metrics", "execution", "closed_loop", "evaluation", "table5.md",
+            "table5_standoff1.md", "methods_table.csv", "metrics_table.csv", "protocols.csv",
+            "execution.csv", "execution_table.csv", "closed_loop.csv", "closed_loop_table.csv")
+NOT_COMPARED = ("execution/trials/",)
 
 
 def invocation_times(workdir: Path) -> tuple[float, float]:
@@ -53,8 +58,9 @@ def files(workdir: Path) -> dict:
     for name in COMPARED:
         path = results / name
         for f in ([path] if path.is_file() else sorted(path.rglob("*")) if path.is_dir() else []):
-            if f.is_file():
-                out[str(f.relative_to(results))] = f.read_bytes()
+            key = str(f.relative_to(results))
+            if f.is_file() and not key.startswith(NOT_COMPARED):
+                out[key] = f.read_bytes()
     return out
 
 
@@ -102,7 +108,15 @@ def main() -> None:
             print(f"  {folder}: {len(changed)} differ ({shown})")
     threshold = config["labels"]["threshold"]
     changed = [k for k in differ if k.startswith("robustness/")]
-    if changed:
+    if changed:  # e.g. a stand-off one run did not simulate: are the others' trials the same?
+        tables = [[pd.read_parquet(runs[k] / "results" / key) for k in runs] for key in changed]
+        both = []
+        for b, a in tables:
+            tried = (b["trials"] > 0) & (a["trials"] > 0)
+            both.append((b[tried].reset_index(drop=True), a[tried].reset_index(drop=True)))
+        same = sum(b.equals(a) for b, a in both)
+        print(f"  robustness: the grasps both runs simulated are identical in {same} of "
+              f"{len(changed)} differing files ({sum(len(b) for b, _ in both)} grasps)")
         agree = []
         for key in changed:
             p = [pd.read_parquet(runs[k] / "results" / key)["p"].to_numpy() for k in runs]

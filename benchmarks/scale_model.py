@@ -231,9 +231,12 @@ def distinct_shares(results: Path) -> tuple[float, float]:
 
 
 def test_objects(config: dict) -> pd.Series:
-    """Test objects per group: every object once with folds, else the test fraction."""
+    """A target's test objects per group: every object once with folds, else the test
+    fraction of them, at least one each way (as dataset.split_objects deals them)."""
     groups = list_objects(config)["group"].value_counts().reindex(GROUPS, fill_value=0)
-    return groups if config["split"]["folds"] > 1 else groups * config["split"]["test_fraction"]
+    if config["split"]["folds"] > 1:
+        return groups
+    return (groups * config["split"]["test_fraction"]).round().clip(1, (groups - 1).clip(1))
 
 
 def project_execution(results: Path, measured: dict, target: dict, shared: bool) -> dict:
@@ -241,9 +244,9 @@ def project_execution(results: Path, measured: dict, target: dict, shared: bool)
     a line through the measured jobs' trials (execute_trials, closed_loop_trials); `shared`:
     the target executes each distinct pick once (the store), in the measured run's share."""
     stats = pd.read_csv(results / "dataset" / "stats.csv")
-    measured_tests = test_objects(measured)
     parts = stats if measured["split"]["folds"] > 1 else stats[stats["split"] == "test"]
-    sets_per_object = (parts.groupby("group")["sets"].sum() / measured_tests
+    tested = parts.groupby("group")[["sets", "objects"]].sum()
+    sets_per_object = (tested["sets"] / tested["objects"].replace(0, np.nan)
                        ).reindex(GROUPS).fillna(0)
     target_sets = (sets_per_object * test_objects(target) * target["views"]["count"]
                    / measured["views"]["count"])

@@ -1,6 +1,7 @@
 """MLflow tracking against a real SQLite store: the parent/child structure, and two jobs
 logging at once losing nothing."""
 
+import json
 import os
 import subprocess
 import sys
@@ -58,12 +59,15 @@ def test_two_jobs_logging_at_once_lose_nothing(invocation, tmp_path):
 
 
 DEFERRED_JOB = """
+import os
 import sys
 from topgrasp import tracking
 with tracking.job_run("render", {"object": sys.argv[1]}, {"views": 3}, deferred=True) as run:
     run.params({"source": "named"})
     run.metrics({"views": 3})
     run.artifact(sys.argv[2])
+    if os.path.exists(sys.argv[2]):
+        run.inputs([tracking.data_input("figures", [sys.argv[2]], "training")])
     if sys.argv[1] == "broken":
         raise SystemExit("render failed")
 """
@@ -95,8 +99,26 @@ def test_deferred_runs_are_logged_when_the_invocation_ends(invocation, tmp_path)
     assert duck.data.params == {"source": "named"} and duck.data.metrics == {"views": 3.0}
     assert duck.info.status == "FINISHED" and duck.info.end_time >= duck.info.start_time
     assert [a.path for a in client.list_artifacts(duck.info.run_id)] == ["figure.png"]
+    [data] = client.get_run(duck.info.run_id).inputs.dataset_inputs
+    assert data.dataset.name == "figures" and [t.value for t in data.tags] == ["training"]
+    assert data.dataset.digest == tracking.data_input("f", [figure], "training")["digest"]
     assert children["render/broken"].info.status == "FAILED"
     assert not list(spool.glob("*.json"))
+
+
+def test_the_invocation_logs_its_config_as_one_param_a_setting_and_as_a_file(invocation,
+                                                                             config):
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(os.environ["MLFLOW_TRACKING_URI"])
+    params = client.get_run(invocation).data.params
+    assert params["training.ranking.lr"] == str(config["training"]["ranking"]["lr"])
+    assert params["training.standoffs"] == json.dumps(config["training"]["standoffs"])
+    assert params["mlflow.log_models"] == "true"
+    assert len(params) > 100  # more than one batch of MLflow's
+    assert [a.path for a in client.list_artifacts(invocation)] == ["config.yaml"]
+    assert tracking.flat_params({"a": {"b": None, "c": "x" * 7000}, "d": {}}) == {
+        "a.b": "null", "a.c": "x" * 6000, "d": "{}"}
 
 
 def test_a_record_mlflow_refuses_is_kept_and_the_run_goes_on(invocation, tmp_path):

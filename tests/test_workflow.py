@@ -127,6 +127,20 @@ def test_smoke_run_logs_exactly_one_child_run_per_job(smoke_runs):
     train = by_name["train/ranking/small/0/0/0"].data
     assert {"tau", "cv_top1"} <= set(train.metrics) and "seed" not in train.metrics
     assert train.params["seed"] == "0" and train.params["standoff"] == "0"
+    # Lineage: the training job's data as dataset inputs, with the digest of their bytes.
+    inputs = {i.dataset.name: i for i in by_name["train/ranking/small/0/0/0"].inputs.dataset_inputs}
+    assert set(inputs) == {"small_train", "small_test"}
+    assert [t.value for t in inputs["small_train"].tags] == ["training"]
+    index = workdir / "results" / "dataset" / "small_train.parquet"
+    assert json.loads(inputs["small_train"].dataset.source)["files"] == [
+        "small_train.npy", index.name]
+    # The config as params, one a setting, to filter invocations by; and as a file.
+    params = parents[0].data.params
+    assert params["training.ranking.lr"] == "0.001" and params["views.count"] == "3"
+    found = client.search_runs([experiment.experiment_id],
+                               "params.`training.ranking.lr` = '0.001'")
+    assert [r.info.run_id for r in found] == [parents[0].info.run_id]
+    assert "config.yaml" in [a.path for a in client.list_artifacts(parents[0].info.run_id)]
     # The invocation's parent run holds the headline numbers, to compare invocations.
     headline = parents[0].data.metrics
     for group in ("bottles", "small", "medium", "large"):

@@ -25,6 +25,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
+
 PARENT_ENV = "TOPGRASP_PARENT_RUN"
 SPOOL_ENV = "TOPGRASP_RUN_SPOOL"
 LOG_MODELS_ENV = "TOPGRASP_LOG_MODELS"  # "0": mlflow.log_models is off
@@ -42,6 +44,36 @@ class Logged:
     model: tuple | None = None  # (ModelKind, model, example input), see log_model
     parent_metrics: dict = field(default_factory=dict)
     children: list = field(default_factory=list)  # (name, Logged): nested runs of the job
+    inputs: list = field(default_factory=list)  # data_input(...): the datasets the job read
+
+
+def data_input(name: str, paths: list, context: str) -> dict:
+    """A dataset a job read, for its run's inputs (MLflow's dataset lineage): `name`, the
+    digest of its files' bytes, their paths as the source, and the MLflow context of its use
+    ("training", "testing")."""
+    digest = hashlib.sha256()
+    for path in paths:
+        with open(path, "rb") as handle:
+            while chunk := handle.read(1 << 20):
+                digest.update(chunk)
+    source = {"uri": str(Path(paths[0]).resolve().parent),
+              "files": [Path(path).name for path in paths]}
+    return {"name": name, "digest": digest.hexdigest()[:16], "source": json.dumps(source),
+            "context": context}
+
+
+def flat_params(config: dict, prefix: str = "") -> dict:
+    """The config as MLflow params, one per setting (`training.ranking.rate`), so the runs
+    view filters and compares invocations by any of them; values as JSON but for strings,
+    cut to MLflow's 6,000 characters."""
+    params = {}
+    for key, value in config.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict) and value:
+            params.update(flat_params(value, f"{name}."))
+        else:
+            params[name[:250]] = (value if isinstance(value, str) else json.dumps(value))[:6000]
+    return params
 
 
 # The live (not deferred) job run of this process, for log_step; set by job_run.
@@ -69,6 +101,8 @@ def log(run, logged: Logged) -> None:
             parent.metrics(numbers(logged.parent_metrics))
     for name, child in logged.children:
         run.child(name, child)
+    if logged.inputs:
+        run.inputs(logged.inputs)
 
 
 def retry_locked(call, *args, attempts: int = 60, **kwargs):
@@ -142,7 +176,9 @@ def start_invocation(config: dict, command: str) -> str:
     run = retry_locked(client.create_run, experiment_id, run_name="snakemake", tags={
         "git_commit": git_commit(), "config_hash": config_hash(config),
         "command": command[:5000]})
-    retry_locked(client.log_param, run.info.run_id, "config", json.dumps(config, sort_keys=True))
+    JobRun(client, run.info.run_id).params(flat_params(config))
+    plain = json.loads(json.dumps(config))  # the config's mappings as plain dicts, for YAML
+    retry_locked(client.log_text, run.info.run_id, yaml.safe_dump(plain), "config.yaml")
     spool = Path("results", ".mlflow_spool").resolve()
     flush_spool(client, spool)
     os.environ.update({"MLFLOW_TRACKING_URI": uri, "MLFLOW_EXPERIMENT_ID": experiment_id,
@@ -193,6 +229,8 @@ def _log_record(client, record: dict) -> None:
         for artifact in record["artifacts"]:
             if Path(artifact).exists():  # a later job may have replaced it
                 retry_locked(client.log_artifact, run_id, artifact)
+        if record.get("inputs"):  # a record spooled before inputs existed has none
+            JobRun(client, run_id).inputs(record["inputs"])
         status = record["status"]
     finally:
         retry_locked(client.set_terminated, run_id, status, record["end_time"])
@@ -208,7 +246,17 @@ class JobRun:
         from mlflow.entities import Param
 
         batch = [Param(k, str(v)[:6000]) for k, v in params.items()]
-        retry_locked(self.client.log_batch, self.run_id, params=batch)
+        for start in range(0, len(batch), 100):  # MLflow's most params a batch
+            retry_locked(self.client.log_batch, self.run_id, params=batch[start:start + 100])
+
+    def inputs(self, inputs: list) -> None:
+        """Datasets (data_input) as the run's inputs, each tagged with its context."""
+        from mlflow.entities import Dataset, DatasetInput, InputTag
+
+        datasets = [DatasetInput(Dataset(i["name"], i["digest"], "local", i["source"]),
+                                 [InputTag("mlflow.data.context", i["context"])])
+                    for i in inputs]
+        retry_locked(self.client.log_inputs, self.run_id, datasets=datasets)
 
     def metrics(self, metrics: dict, step: int = 0) -> None:
         from mlflow.entities import Metric
@@ -234,6 +282,7 @@ class DeferredRun:
 
     def __init__(self):
         self.record_params, self.record_metrics, self.record_artifacts = {}, {}, []
+        self.record_inputs = []
 
     def params(self, params: dict) -> None:
         self.record_params.update({k: str(v)[:6000] for k, v in params.items()})
@@ -243,6 +292,9 @@ class DeferredRun:
 
     def artifact(self, path) -> None:
         self.record_artifacts.append(str(Path(path).resolve()))
+
+    def inputs(self, inputs: list) -> None:
+        self.record_inputs.extend(inputs)
 
 
 @contextmanager
@@ -307,7 +359,7 @@ def _deferred_run(name: str, tags: dict):
         record = {"name": name, "tags": tags, "experiment_id": os.environ["MLFLOW_EXPERIMENT_ID"],
                   "start_time": start, "end_time": _milliseconds(), "status": status,
                   "params": run.record_params, "metrics": run.record_metrics,
-                  "artifacts": run.record_artifacts}
+                  "artifacts": run.record_artifacts, "inputs": run.record_inputs}
         spool = Path(os.environ[SPOOL_ENV])
         io.write_json(spool / f"{start}-{name.replace('/', '-')}-{os.getpid()}.json", record)
 

@@ -12,6 +12,7 @@ stage turns into every metric (topgrasp.evaluate)."""
 import json
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -234,6 +235,11 @@ def run(args) -> tracking.Logged:
     keys = {"method": args.method, "group": args.group, "standoff": args.standoff,
             "fold": args.fold, "seed": args.seed}
     example = np.zeros((1, 3, *metrics["template_shape"]), np.float32)
+    parts = [(templates, index, "training") for templates, index in
+             zip(args.train_templates, args.train_index, strict=True)]
+    parts += [(args.test_templates, args.test_index, "testing")]
+    inputs = [tracking.data_input(Path(index).stem, [templates, index], context)
+              for templates, index, context in parts]
     return tracking.Logged(
         params={**keys, "device": training["device"],
                 "settings": json.dumps(args.config["training"], sort_keys=True)},
@@ -241,4 +247,5 @@ def run(args) -> tracking.Logged:
         model=None if model is None else (method.kind, model, example),
         children=[(f"candidate {t['candidate']}", tracking.Logged(
             params={"candidate": t["candidate"]},
-            metrics={"cv_top1": t["cv_top1"], "tau": t["tau"]})) for t in result.candidates])
+            metrics={"cv_top1": t["cv_top1"], "tau": t["tau"]})) for t in result.candidates],
+        inputs=inputs)

@@ -20,8 +20,8 @@ object's friction scaled at random. p = successes / valid trials (NaN when none 
 The random stream comes from the object's own seed (topgrasp.sources.object_seed), so an
 object's labels do not depend on which other objects are in the run.
 
-Only the grasps of the stand-offs the run uses are tried (`--standoffs`: training.standoffs
-and release.standoffs); the others keep their row with no trial (trials 0, p NaN). Every
+Only the grasps of the stand-offs the run trains are tried (`--standoffs`, from
+training.standoffs); the others keep their row with no trial (trials 0, p NaN). Every
 grasp's perturbations are drawn all the same, so a stand-off's labels are the same bytes
 whether or not the other one is simulated."""
 

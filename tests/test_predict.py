@@ -2,8 +2,13 @@
 model files are read without pickle."""
 
 import json
+import os
+import socket
 import subprocess
 import sys
+import time
+import urllib.error
+import urllib.request
 
 import numpy as np
 import open3d as o3d
@@ -11,9 +16,9 @@ import pandas as pd
 import pytest
 import torch
 
-from topgrasp import model_archive
-from topgrasp.geometry import look_at
-from topgrasp.predict import depth_image, hypotheses, read_cloud, top_grasp
+from topgrasp import model_archive, planner
+from topgrasp.geometry import hand_rotation, look_at
+from topgrasp.predict import check_cloud, depth_image, hypotheses, jaw_width, read_cloud, top_grasp
 
 MODEL = "models/{method}/{group}_standoff0_fold0_seed0.model"
 
@@ -155,3 +160,112 @@ def test_bad_clouds_are_named(tmp_path):
         read_cloud(nan)
     with pytest.raises(ValueError, match="no such file"):
         read_cloud(tmp_path / "missing.pcd")
+
+
+@pytest.mark.parametrize(("points", "viewpoint", "said"), [
+    (np.zeros((0, 3)), [0.5, 0, 0], "no points"),
+    (np.zeros((5, 2)), [0.5, 0, 0], "N×3"),
+    (np.array([[0.0, 0, 0], [np.nan, 0, 0]]), [0.5, 0, 0], "1 of the cloud's 2 points"),
+    (np.array([[0.0, 0, 0], [60.0, 40, 30]]), [500, 0, 0], "millimetres"),
+    (np.array([[-0.1, -0.1, -0.1], [0.1, 0.1, 0.1]]), [0, 0, 0], "inside the cloud"),
+    (np.array([[0.0, 0, 0], [0.1, 0, 0]]), [0.5, np.inf, 0], "camera's position"),
+])
+def test_a_cloud_no_plan_can_be_made_from_is_refused_saying_why(points, viewpoint, said):
+    with pytest.raises(ValueError, match=said):
+        check_cloud(points, viewpoint)
+
+
+def test_the_jaw_width_is_the_clouds_extent_along_the_closing_axis():
+    # The two 4 cm apart faces of a box across x, a grasp at the near one closing along x.
+    y, z = np.meshgrid(np.linspace(-0.02, 0.02, 9), np.linspace(-0.02, 0.02, 9))
+    faces = [np.stack([np.full(y.size, x), y.ravel(), z.ravel()], 1) for x in (-0.02, 0.02)]
+    points = np.concatenate(faces)
+    grasp = {"contact": [0.0, 0.0, 0.02], "approach": [0.0, 0.0, -1.0], "roll": 0.0}
+    closing = hand_rotation(np.array([[0.0, 0.0, -1.0]]), np.array([0.0]))[0][:, 0]
+    assert abs(closing[0]) == pytest.approx(1.0)  # roll 0 closes along x here
+    assert jaw_width(points, grasp) == pytest.approx(0.04)
+    assert jaw_width(points[:1], grasp) is None
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def invoke(url, body) -> tuple[int, dict]:
+    request = urllib.request.Request(f"{url}/invocations", data=json.dumps(body).encode(),
+                                     headers={"Content-Type": "application/json"})
+    try:
+        with urllib.request.urlopen(request, timeout=120) as response:
+            return response.status, json.load(response)
+    except urllib.error.HTTPError as error:
+        return error.code, json.load(error)
+
+
+@pytest.mark.slow
+def test_the_registered_planner_served_by_mlflow_answers_as_predict(scene, tmp_path):
+    import mlflow
+
+    path = scene["results"] / MODEL.format(method="ranking", group=scene["group"])
+    model, info = model_archive.load(path)
+    store = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    mlflow.set_tracking_uri(store)
+    mlflow.set_experiment("planner")
+    with mlflow.start_run():
+        uri = planner.log_planner(path, info)
+    name = planner.registered_name("ranking", scene["group"], 0)
+    version = mlflow.register_model(uri, name).version
+    port = free_port()
+    log = (tmp_path / "serve.log").open("w")
+    server = subprocess.Popen(
+        [sys.executable, "-m", "mlflow", "models", "serve", "-m", f"models:/{name}/{version}",
+         "--env-manager", "local", "--host", "127.0.0.1", "--port", str(port)],
+        stdout=log, stderr=subprocess.STDOUT, cwd=tmp_path,
+        # The server execs `uvicorn`: this Python's bin folder first, as an activated venv.
+        env={**os.environ, "MLFLOW_TRACKING_URI": store,
+             "PATH": os.pathsep.join([os.path.dirname(sys.executable), os.environ["PATH"]])})
+    url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 180
+        while True:
+            try:
+                urllib.request.urlopen(f"{url}/ping", timeout=2)
+                break
+            except OSError:
+                assert server.poll() is None, (tmp_path / "serve.log").read_text()[-3000:]
+                assert time.monotonic() < deadline, "mlflow models serve did not start"
+                time.sleep(0.5)
+        points = read_cloud(scene["cloud"])
+        eye = scene["pose"][:3, 3].tolist()
+
+        def body(cloud, viewpoint=eye, **params):
+            return {"dataframe_split": {"columns": ["x", "y", "z"], "data": cloud.tolist()},
+                    "params": {"viewpoint": viewpoint, **params}}
+
+        status, answer = invoke(url, body(points, top_k=3))
+        assert status == 200, answer
+        rows = pd.DataFrame(answer["predictions"])
+        expected = top_grasp(model, info, points, look_at(np.array(eye), points.mean(axis=0))[0])
+        assert rows["rank"].tolist() == [1, 2, 3] and rows["score"].is_monotonic_decreasing
+        best = rows.iloc[0]
+        np.testing.assert_allclose(best[planner.POSE].to_numpy(float), [*expected["grasp"]["position"],
+                                                        *expected["grasp"]["quaternion_xyzw"]])
+        assert best["score"] == pytest.approx(expected["score"])
+        assert bool(best["predicted_success"]) == expected["predicted_success"]
+        # Malformed requests: a 4xx naming the fault, never a 500, and the server goes on.
+        for bad, said in [(body(points[:0]), "no points"),
+                          (body(np.vstack([points, [[np.nan, 0, 0]]])), "not finite"),
+                          (body(points * 1000, [v * 1000 for v in eye]), "millimetres"),
+                          (body(points, points.mean(axis=0).tolist()), "inside the cloud"),
+                          (body(points, [1.0, 2.0]), "camera's position"),
+                          ({"dataframe_split": {"columns": ["x", "y"],
+                                                "data": points[:, :2].tolist()}}, "")]:
+            status, answer = invoke(url, bad)
+            assert 400 <= status < 500, (said, status, answer)
+            assert said in answer.get("message", ""), (said, answer)
+        assert invoke(url, body(points))[0] == 200
+    finally:
+        server.terminate()
+        server.wait(timeout=60)
+        log.close()

@@ -12,7 +12,7 @@ import trimesh
 import yaml
 from helpers import ROOT, flat_mesh, nan_mesh, random_bytes, snakemake, soup_mesh, write_config
 
-from topgrasp import io
+from topgrasp import io, planner
 
 GOOD = {
     "box.obj": lambda p: trimesh.creation.box(extents=[0.05, 0.03, 0.04]).export(p),
@@ -88,12 +88,21 @@ def test_each_trained_model_is_logged_in_its_training_run(user_run):
     # A job without training data writes an empty model file and logs no model.
     trained = [p for p in (user_run / "models").glob("*/*.model") if p.stat().st_size > 0]
     assert len(trained) >= 2
+    summary = pd.read_csv(user_run / "evaluation" / "summary.csv")
     for path in trained:
         group, standoff, seed = re.fullmatch(r"(\w+)_standoff(\d)_fold0_seed(\d+)",
                                           path.stem).groups()
         run = runs[f"train/{path.parent.name}/{group}/{standoff}/0/{seed}"]
-        assert logged[run] == 1, path.name
-    assert sum(logged.values()) == len(trained)
+        assert logged[run] == 2, path.name  # the framework model and the planner
+        # The planner, registered under its (method, group, stand-off) with its Table 5 cell.
+        name = planner.registered_name(path.parent.name, group, int(standoff))
+        [version] = [v for v in client.search_model_versions(f"name = '{name}'")
+                     if v.run_id == run]
+        cell = summary[(summary["metric"] == "top1") & (summary["method"] == "ranking")
+                       & (summary["group"] == group) & (summary["standoff"] == int(standoff))]
+        assert version.tags["top1"] == f"{cell['value'].iloc[0]:.3f}"
+        assert {"top1_low", "top1_high", "fold", "seed", "invocation"} <= set(version.tags)
+    assert sum(logged.values()) == 2 * len(trained)
 
 
 @pytest.mark.slow

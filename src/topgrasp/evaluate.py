@@ -346,6 +346,16 @@ def summary_metrics(summary: pd.DataFrame, differences: pd.DataFrame) -> dict:
     return metrics
 
 
+def registry_tags(summary: pd.DataFrame) -> dict:
+    """Each (method, group, stand-off)'s Table 5 cell, top-1 with its interval, as tags of
+    the planners this invocation registered (topgrasp.planner)."""
+    from topgrasp.planner import registered_name
+
+    return {registered_name(r.method, r.group, r.standoff):
+            {"top1": f"{r.value:.3f}", "top1_low": f"{r.low:.3f}", "top1_high": f"{r.high:.3f}"}
+            for r in summary[summary["metric"] == "top1"].itertuples()}
+
+
 def run(args) -> tracking.Logged:
     settings = args.config["evaluation"]
     tables = [score_file_sets(pd.read_parquet(path), settings["precision_at"])
@@ -363,4 +373,5 @@ def run(args) -> tracking.Logged:
         metrics={f"{r.metric}/{r.method}/{r.group}/standoff{r.standoff}{suffix}": value
                  for r in summary.itertuples()
                  for suffix, value in (("", r.value), ("/low", r.low), ("/high", r.high))},
-        parent_metrics=summary_metrics(summary, differences))
+        parent_metrics=summary_metrics(summary, differences),
+        registry_tags=registry_tags(summary))

@@ -24,6 +24,10 @@ from topgrasp.stage import Input, Output, Stage
 from topgrasp.templates import object_templates, project
 
 CLOUD_SUFFIXES = (".ply", ".pcd")
+# The widest cloud a parallel-jaw hand's object can span, in metres: a cloud in millimetres
+# (a thousand times its size) or one holding the scene is refused, not planned on.
+MAX_EXTENT = 2.0
+JAW_RADIUS = 0.005  # points this near the closing line measure the jaw width
 
 
 STAGE = Stage({
@@ -56,6 +60,45 @@ def read_cloud(path) -> np.ndarray:
     if len(points) == 0:
         raise ValueError(f"{path}: holds no (finite) points")
     return points
+
+
+def check_cloud(points, viewpoint) -> tuple[np.ndarray, np.ndarray]:
+    """(points (P,3), viewpoint (3,)) as float64 if a plan can be made from them; otherwise
+    ValueError saying what is wrong: no points, not N×3, non-finite points, a cloud wider
+    than MAX_EXTENT (millimetres?), a camera position inside the cloud."""
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"a cloud is N×3 points (x, y, z), not an array of shape {points.shape}")
+    if len(points) == 0:
+        raise ValueError("the cloud holds no points")
+    if not (finite := np.isfinite(points).all(axis=1)).all():
+        raise ValueError(f"{int((~finite).sum())} of the cloud's {len(points)} points are not "
+                         "finite (NaN or infinite)")
+    extent = float(np.ptp(points, axis=0).max())
+    if extent > MAX_EXTENT:
+        raise ValueError(f"the cloud spans {extent:.4g}, wider than {MAX_EXTENT} m: points are "
+                         "in metres (in millimetres a cloud spans a thousand times its size), "
+                         "one segmented object")
+    viewpoint = np.asarray(viewpoint, dtype=float)
+    if viewpoint.shape != (3,) or not np.isfinite(viewpoint).all():
+        raise ValueError(f"the viewpoint is the camera's position (x, y, z), not {viewpoint}")
+    if ((viewpoint >= points.min(axis=0)) & (viewpoint <= points.max(axis=0))).all():
+        raise ValueError(f"the viewpoint {viewpoint.tolist()} lies inside the cloud: give the "
+                         "position of the camera the cloud was seen from, in the cloud's frame")
+    return points, viewpoint
+
+
+def jaw_width(points: np.ndarray, grasp: dict) -> float | None:
+    """The cloud's extent along the grasp's closing axis, over the points within JAW_RADIUS
+    of the closing line through its contact: how wide the jaws must open (a lower bound when
+    the far side is unseen; None with fewer than two such points)."""
+    from topgrasp.geometry import hand_rotation
+
+    closing = hand_rotation(np.array(grasp["approach"])[None], np.array([grasp["roll"]]))[0][:, 0]
+    offsets = points - np.array(grasp["contact"])
+    along = offsets @ closing
+    near = np.linalg.norm(offsets - along[:, None] * closing, axis=1) <= JAW_RADIUS
+    return float(np.ptp(along[near])) if near.sum() >= 2 else None
 
 
 def depth_image(points, pose, intrinsics, height: int, width: int) -> np.ndarray:
@@ -125,22 +168,28 @@ def candidates(settings: dict, points: np.ndarray, pose: np.ndarray,
     return Candidates(grasps, templates[keep], index[keep].reset_index(drop=True))
 
 
-def choose(model, info: dict, found: Candidates) -> dict:
-    """The best-scoring of `found` by the model, as a JSON-ready dict."""
+def choose(model, info: dict, found: Candidates, k: int = 1) -> dict:
+    """The best-scoring of `found` by the model, as a JSON-ready dict; with `k` > 1, the k
+    best as its `ranked` list (best first, ties in the hypotheses' order)."""
     score = methods.get(info["method"]).kind.score(model, found.templates, "cpu")
-    best = int(np.argmax(score))
-    return {
-        "method": info["method"], "group": info["group"], "standoff": info["standoff"],
-        "score": float(score[best]), "tau": info["tau"],
-        "predicted_success": bool(score[best] >= info["tau"]),
-        "hypotheses": len(score), "grasp": found.pose(best, info["standoff"]),
-    }
+    order = np.argsort(-np.asarray(score, dtype=float), kind="stable")[:k]
+    ranked = [{"score": float(score[i]), "predicted_success": bool(score[i] >= info["tau"]),
+               "grasp": found.pose(int(i), info["standoff"])} for i in order]
+    best = {"method": info["method"], "group": info["group"], "standoff": info["standoff"],
+            "score": ranked[0]["score"], "tau": info["tau"],
+            "predicted_success": ranked[0]["predicted_success"], "hypotheses": len(score),
+            "grasp": ranked[0]["grasp"]}
+    return {**best, "ranked": ranked} if k > 1 else best
 
 
 def top_grasp(model, info: dict, points: np.ndarray, pose: np.ndarray,
-              contact_points: int | None = None) -> dict:
-    """The best-scoring hypothesis of the cloud seen from `pose`, as a JSON-ready dict."""
-    return choose(model, info, candidates(info["settings"], points, pose, contact_points))
+              contact_points: int | None = None, k: int = 1) -> dict:
+    """The best-scoring hypothesis of the cloud seen from `pose` (choose), each grasp with
+    its jaw width from the cloud, as a JSON-ready dict."""
+    result = choose(model, info, candidates(info["settings"], points, pose, contact_points), k)
+    for grasp in [result["grasp"], *(r["grasp"] for r in result.get("ranked", []))]:
+        grasp["width"] = jaw_width(points, grasp)
+    return result
 
 
 def draw(path, points: np.ndarray, result: dict, eye) -> None:
@@ -180,9 +229,9 @@ def draw(path, points: np.ndarray, result: dict, eye) -> None:
 def run(args) -> None:
     try:
         model, info = model_archive.load(args.model)
-        points = read_cloud(args.cloud)
+        points, viewpoint = check_cloud(read_cloud(args.cloud), args.viewpoint)
         target = points.mean(axis=0) if args.target is None else np.array(args.target)
-        pose = look_at(np.array(args.viewpoint), target)[0]
+        pose = look_at(viewpoint, target)[0]
         result = top_grasp(model, info, points, pose, args.contact_points)
     except ValueError as error:  # ModelFileError too: a clear message, no traceback
         sys.exit(f"topgrasp predict: {error}")

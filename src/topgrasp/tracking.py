@@ -45,6 +45,8 @@ class Logged:
     parent_metrics: dict = field(default_factory=dict)
     children: list = field(default_factory=list)  # (name, Logged): nested runs of the job
     inputs: list = field(default_factory=list)  # data_input(...): the datasets the job read
+    planner: tuple | None = None  # (model file, its info): logged and registered as a planner
+    registry_tags: dict = field(default_factory=dict)  # registered name -> tags (this run's)
 
 
 def data_input(name: str, paths: list, context: str) -> dict:
@@ -96,6 +98,14 @@ def log(run, logged: Logged) -> None:
         run.artifact(path)
     if logged.model is not None and os.environ.get(LOG_MODELS_ENV) != "0":
         log_model(run, *logged.model)
+    if logged.planner is not None and os.environ.get(LOG_MODELS_ENV) != "0":
+        from topgrasp import planner
+
+        planner.register(run, *logged.planner)
+    if logged.registry_tags:
+        from topgrasp import planner
+
+        planner.tag_registered(logged.registry_tags)
     if logged.parent_metrics:
         with invocation_run() as parent:
             parent.metrics(numbers(logged.parent_metrics))

@@ -227,8 +227,8 @@ def run(args) -> tracking.Logged:
                              training, training["device"], fold=args.fold)
     model, metrics = result.model, result.metrics
     io.write_parquet(args.scores, result.scores)
-    model_archive.save(model, args.model,
-                       model_info(metrics, args.config, result.settings, method))
+    info = model_info(metrics, args.config, result.settings, method)
+    model_archive.save(model, args.model, info)
     io.write_npz(args.history, **{k: np.asarray(v) for k, v in result.history.items()})
     io.write_json(args.metrics, metrics)
     print(json.dumps(metrics, indent=2))
@@ -245,6 +245,7 @@ def run(args) -> tracking.Logged:
                 "settings": json.dumps(args.config["training"], sort_keys=True)},
         metrics={k: v for k, v in metrics.items() if k not in keys},  # those are params
         model=None if model is None else (method.kind, model, example),
+        planner=None if model is None else (args.model, info),
         children=[(f"candidate {t['candidate']}", tracking.Logged(
             params={"candidate": t["candidate"]},
             metrics={"cv_top1": t["cv_top1"], "tau": t["tau"]})) for t in result.candidates],

@@ -13,9 +13,12 @@ message from `mlflow models serve`, never a 500.
 
 The train jobs log it beside the framework model (mlflow.log_models) and register it as
 `topgrasp-{method}-{group}-standoff{k}` (registered_name), one version per training job,
-tagged with its fold, seed and invocation; the evaluate job adds its Table 5 row."""
+tagged with its fold, seed and invocation; the evaluate job adds its Table 5 row. The logged
+model is code (topgrasp/served_planner.py, MLflow's models from code) and the model file:
+loading it unpickles nothing, as model files never are."""
 
 import os
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -63,7 +66,7 @@ def plan(model, info: dict, points, viewpoint, top_k: int = 1) -> pd.DataFrame:
     return plan_rows(top_grasp(model, info, points, pose, k=int(top_k)))
 
 
-def _python_model_class():
+def python_model_class():
     import mlflow.pyfunc
 
     class GraspPlanner(mlflow.pyfunc.PythonModel):
@@ -125,7 +128,7 @@ def log_planner(model_path, info: dict) -> str:
 
     points, viewpoint = example_cloud()
     logged = mlflow.pyfunc.log_model(
-        name="planner", python_model=_python_model_class()(),
+        name="planner", python_model=str(Path(__file__).with_name("served_planner.py")),
         artifacts={"model": str(model_path)}, signature=signature(),
         input_example=(pd.DataFrame(points, columns=list("xyz")),
                        {"viewpoint": viewpoint, "top_k": 1}),

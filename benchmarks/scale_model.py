@@ -35,7 +35,8 @@ grows with their trials, a line through the measured jobs: a job's trials come f
 ("M grasps executed here": the shared store of executed grasps) or, in a run made before
 the store, from its picks. A target's picks are its test sets (the measured sets per test
 object of each group, scaled by views) x stand-offs x (methods x seeds + the 2 references),
-of which the measured run's share is distinct; the closed loop's, its test objects x
+of which the measured run's share is distinct (execute's fixed part its quickest job:
+start_up_fit); the closed loop's, its test objects x
 `closed_loop.views` x (methods + 1) a (stand-off, seed), of which the measured share of
 distinct poses. `--code before` projects a target as the code before the store did (both
 stand-offs simulated, every pick executed): the figures to check against a run made then.
@@ -187,6 +188,15 @@ def line_fit(work: np.ndarray, seconds: np.ndarray) -> tuple[float, float]:
     return 0.0, seconds.sum() / max(work.sum(), 1e-9)
 
 
+def start_up_fit(work: np.ndarray, seconds: np.ndarray) -> tuple[float, float]:
+    """(fixed, per unit of work) of jobs whose cost is a start-up and their work: the fixed
+    part the quickest job's seconds (a job that did nothing costs its start-up alone), the
+    rest spread over the work. A line through the jobs would mistake the groups' different
+    costs per unit of work for a fixed part."""
+    fixed = float(seconds.min())
+    return fixed, (seconds.sum() - len(seconds) * fixed) / max(work.sum(), 1e-9)
+
+
 def execute_trials(results: Path, seconds: pd.Series, trials: int) -> pd.Series:
     """The trials each measured execute job made: its log's "M grasps executed here" x
     trials (the store), else (a run before the store) its picks x trials."""
@@ -260,7 +270,7 @@ def project_execution(results: Path, measured: dict, target: dict, shared: bool)
         return out
     execute_share, pose_share = distinct_shares(results) if shared else (1.0, 1.0)
     measured_trials = measured["execution"]["trials"]
-    fixed, per_trial = line_fit(execute_trials(results, seconds, measured_trials).reindex(
+    fixed, per_trial = start_up_fit(execute_trials(results, seconds, measured_trials).reindex(
         seconds.index).to_numpy(float), seconds.to_numpy())
     jobs = len(GROUPS) * standoffs * folds * (n_methods * seeds + 1)
     picks = target_sets.sum() * standoffs * (n_methods * seeds + 2)

@@ -64,10 +64,10 @@ def test_jobs_cost_their_wall_seconds_and_training_is_projected_per_method(tmp_p
 
 def test_execution_is_projected_from_the_trials_each_job_made(tmp_path):
     """A run projected onto its own config costs what it measured: execute and the closed
-    loop a line through their jobs' trials (2 s + 0.1 s a trial), the trials those of the
-    distinct picks; as the code before the shared store did, every pick's."""
+    loop 2 s a job and 0.1 s a trial, the trials those of the distinct picks; as the code
+    before the shared store did, every pick's."""
     config = load_config_file(ROOT / "config" / "smoke.yaml")
-    config["training"]["methods"] = ["cnn"]
+    config["training"]["methods"] = ["cnn", "forest"]
     trials = config["execution"]["trials"]
     results = tmp_path / "results"
     (results / "dataset").mkdir(parents=True)
@@ -76,23 +76,25 @@ def test_execution_is_projected_from_the_trials_each_job_made(tmp_path):
     rows, logs = [], tmp_path / "logs" / "execute"
     logs.mkdir(parents=True)
     for k, group in enumerate(["bottles", "small", "medium", "large"]):
-        # 3 test sets: cnn and the oracle pick grasps 0, 1, 2; random picks 0, 5, 6.
-        for method, grasps in [("cnn", [0, 1, 2]), ("oracle", [0, 1, 2]), ("random", [0, 5, 6])]:
-            rows += [{"method": method, "group": group, "object": group, "grasp_id": g}
-                     for g in grasps]
+        # 3 test sets: cnn, the forest and the oracle pick grasps 0, 1, 2; random 0, 5, 6.
+        picked = [("cnn", [0, 1, 2]), ("forest", [0, 1, 2]), ("oracle", [0, 1, 2]),
+                  ("random", [0, 5, 6])]
+        rows += [{"method": method, "group": group, "object": group, "grasp_id": g}
+                 for method, grasps in picked for g in grasps]
         for job, tried in [(f"cnn_{group}_standoff0_fold0_seed0", 3),
+                           (f"forest_{group}_standoff0_fold0_seed0", 0),
                            (f"references_{group}_standoff0_fold0", 2)]:
             (logs / f"{job}.log").write_text(f"3 picks, {tried} grasps executed here\n")
             write_benchmark(results / "benchmarks" / "execute" / f"{job}.tsv",
                             2 + 0.1 * tried * trials, 1)
-        # The closed loop: 2 views; cnn and random pick the same pose at the first view in
-        # every other group.
+        # The closed loop: 2 views; in every other group the models and random pick the
+        # same pose at the first view, and the models at the second.
         views = config["closed_loop"]["views"]
-        loop = pd.DataFrame({"method": ["cnn", "random"] * views, "group": group,
+        loop = pd.DataFrame({"method": ["cnn", "forest", "random"] * views, "group": group,
                              "standoff": 0, "fold": 0, "seed": 0, "hypotheses": 5,
-                             "set": np.repeat([f"{group}/{v}" for v in range(views)], 2),
+                             "set": np.repeat([f"{group}/{v}" for v in range(views)], 3),
                              "trials": trials, **{c: 0.0 for c in scale_model.POSE_COLUMNS}})
-        loop["pos_x"] = [0.0, 0.0, 0.0, 1.0] if k % 2 == 0 else [0.0, 1.0, 2.0, 3.0]
+        loop["pos_x"] = [0.0, 0.0, 0.0, 0.0, 0.0, 1.0] if k % 2 == 0 else np.arange(6.0)
         distinct = len(loop.drop_duplicates(["set", *scale_model.POSE_COLUMNS]))
         (results / "closed_loop").mkdir(exist_ok=True)
         loop.to_parquet(results / "closed_loop" / f"{group}_standoff0_fold0_seed0.parquet")
@@ -106,5 +108,5 @@ def test_execution_is_projected_from_the_trials_each_job_made(tmp_path):
     assert after["execute"].sum() == pytest.approx(measured["execute"])
     assert after["closed_loop"].sum() == pytest.approx(measured["closed_loop"])
     before = scale_model.project_execution(results, config, config, shared=False)
-    assert before["execute"].sum() == pytest.approx(8 * 2 + 0.1 * 4 * 9 * trials)
-    assert before["closed_loop"].sum() == pytest.approx(4 * 2 + 0.1 * 4 * 2 * views * trials)
+    assert before["execute"].sum() == pytest.approx(12 * 2 + 0.1 * 4 * 12 * trials)
+    assert before["closed_loop"].sum() == pytest.approx(4 * 2 + 0.1 * 4 * 3 * views * trials)

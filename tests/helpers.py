@@ -2,8 +2,11 @@
 made on the spot (good ones and the faulty kinds preprocessing must reject)."""
 
 import json
+import socket
 import subprocess
 import sys
+import time
+import urllib.request
 from pathlib import Path
 
 import numpy as np
@@ -177,3 +180,22 @@ def hand_made_results(results, split: dict, config, folds=1, seed=0):
               "--indexes", *part_files(results, "parquet", folds),
               "--stats", str(results / "dataset" / "stats.csv")])
     return results
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_until_up(url: str, process: subprocess.Popen, log: Path, seconds: float = 180) -> None:
+    """Until `url` answers, failing with the server's log if it exits or takes `seconds`."""
+    deadline = time.monotonic() + seconds
+    while True:
+        try:
+            urllib.request.urlopen(url, timeout=2)
+            return
+        except OSError:
+            assert process.poll() is None, f"the server exited:\n{log.read_text()[-3000:]}"
+            assert time.monotonic() < deadline, f"the server did not start in {seconds} s"
+            time.sleep(0.5)

@@ -2,20 +2,14 @@
 `mlflow ui` shows is there, through the REST API."""
 
 import json
-import socket
 import subprocess
 import sys
-import time
 import urllib.parse
 import urllib.request
+from pathlib import Path
 
 import pytest
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from helpers import free_port, wait_until_up
 
 
 @pytest.fixture(scope="module")
@@ -28,15 +22,7 @@ def server(smoke_runs, tmp_path_factory):
          "--backend-store-uri", f"sqlite:///{results / 'mlflow.db'}", "--workers", "1"],
         stdout=log, stderr=subprocess.STDOUT, cwd=smoke_runs[0])
     url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 120
-    while True:
-        try:
-            urllib.request.urlopen(f"{url}/health", timeout=2)
-            break
-        except OSError:
-            assert process.poll() is None, "mlflow server exited: see its log"
-            assert time.monotonic() < deadline, "mlflow server did not start in 120 s"
-            time.sleep(0.5)
+    wait_until_up(f"{url}/health", process, Path(log.name), seconds=120)
     yield url
     process.terminate()
     process.wait(timeout=30)

@@ -3,10 +3,8 @@ model files are read without pickle."""
 
 import json
 import os
-import socket
 import subprocess
 import sys
-import time
 import urllib.error
 import urllib.request
 
@@ -15,6 +13,7 @@ import open3d as o3d
 import pandas as pd
 import pytest
 import torch
+from helpers import free_port, wait_until_up
 
 from topgrasp import model_archive, planner
 from topgrasp.geometry import hand_rotation, look_at
@@ -187,12 +186,6 @@ def test_the_jaw_width_is_the_clouds_extent_along_the_closing_axis():
     assert jaw_width(points[:1], grasp) is None
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def invoke(url, body) -> tuple[int, dict]:
     request = urllib.request.Request(f"{url}/invocations", data=json.dumps(body).encode(),
                                      headers={"Content-Type": "application/json"})
@@ -227,15 +220,7 @@ def test_the_registered_planner_served_by_mlflow_answers_as_predict(scene, tmp_p
              "PATH": os.pathsep.join([os.path.dirname(sys.executable), os.environ["PATH"]])})
     url = f"http://127.0.0.1:{port}"
     try:
-        deadline = time.monotonic() + 180
-        while True:
-            try:
-                urllib.request.urlopen(f"{url}/ping", timeout=2)
-                break
-            except OSError:
-                assert server.poll() is None, (tmp_path / "serve.log").read_text()[-3000:]
-                assert time.monotonic() < deadline, "mlflow models serve did not start"
-                time.sleep(0.5)
+        wait_until_up(f"{url}/ping", server, tmp_path / "serve.log")
         points = read_cloud(scene["cloud"])
         eye = scene["pose"][:3, 3].tolist()
 
@@ -249,8 +234,8 @@ def test_the_registered_planner_served_by_mlflow_answers_as_predict(scene, tmp_p
         expected = top_grasp(model, info, points, look_at(np.array(eye), points.mean(axis=0))[0])
         assert rows["rank"].tolist() == [1, 2, 3] and rows["score"].is_monotonic_decreasing
         best = rows.iloc[0]
-        np.testing.assert_allclose(best[planner.POSE].to_numpy(float), [*expected["grasp"]["position"],
-                                                        *expected["grasp"]["quaternion_xyzw"]])
+        pose = [*expected["grasp"]["position"], *expected["grasp"]["quaternion_xyzw"]]
+        np.testing.assert_allclose(best[planner.POSE].to_numpy(float), pose)
         assert best["score"] == pytest.approx(expected["score"])
         assert bool(best["predicted_success"]) == expected["predicted_success"]
         # Malformed requests: a 4xx naming the fault, never a 500, and the server goes on.

@@ -9,15 +9,16 @@ import shlex
 import shutil
 
 import numpy as np
+import open3d as o3d
 import pandas as pd
 import pytest
 from helpers import ROOT, hand_made_results, object_files, part_files, snakemake
 
-from topgrasp import cli, methods, release_card, release_data
+from topgrasp import cli, methods, model_archive, release_card, release_data, release_meta, tracking
 from topgrasp.config import load_config, load_config_file
 from topgrasp.release import DATA_BLOCKS
 from topgrasp.tracking import config_hash
-from topgrasp.train import Split, train_and_score
+from topgrasp.train import Split, model_info, train_and_score
 
 OBJECTS = {"ball": "train", "cube": "test"}  # both in the small group
 
@@ -171,6 +172,23 @@ def test_the_release_rule_names_its_stage_files_and_is_not_in_all(tmp_path):
     assert "release" not in stats.split() and "train" in stats.split()
 
 
+def test_release_models_is_its_own_target_and_release_needs_no_training(tmp_path):
+    out = snakemake(tmp_path, "-n", "--printshellcmds", "release_models").stdout
+    (line,) = [line for line in out.splitlines()
+               if line.startswith("Shell command: topgrasp release") and " models " in line]
+    argv = shlex.split(line.removeprefix("Shell command: topgrasp "))
+    module, args = cli.parse(argv[:argv.index(">")])
+    assert module.__name__ == "topgrasp.release" and args.step == "models"
+    assert args.release == "results/release/topgrasp-smoke-1.0.0/checksums.sha256"
+    assert args.index == "results/release/topgrasp-smoke-1.0.0/models/models.csv"
+    assert "results/models/forest/small_standoff0_fold0_seed0.model" in args.models
+    assert args.closed_loop == "results/closed_loop.csv"
+    stats = out.split("Job stats:")[1].split("Reasons:")[0].split()
+    assert "train" in stats and "release" in stats
+    stats = snakemake(tmp_path, "-n", "release").stdout.split("Job stats:")[1]
+    assert "train" not in stats.split("Reasons:")[0].split()
+
+
 @pytest.mark.slow
 def test_training_from_the_smoke_release_gives_the_train_jobs_scores(smoke_runs, tmp_path):
     """`snakemake release` on a copy of the smoke run's data (only the release job runs),
@@ -198,3 +216,145 @@ def test_training_from_the_smoke_release_gives_the_train_jobs_scores(smoke_runs,
     kept = pd.read_parquet(smoke_runs[0] / "results" / "scores" / "forest" /
                            f"{group}_standoff{standoff}_fold0_seed{seed}.parquet")
     pd.testing.assert_frame_equal(result.scores.reset_index(drop=True), kept)
+
+
+def release_with_models(pipeline, config, tmp_path):
+    """The tiny release with the forest trained on its train split as the run's one final
+    model, beside a hand-made Table 5 row and closed-loop rows of it."""
+    release = build(pipeline, config, tmp_path / "topgrasp-tiny-1.0.0")
+    splits = {}
+    for split in ("train", "test"):
+        table, templates = release_data.load(release, split, "small")
+        splits[split] = Split.from_rows(templates, release_data.standoff_rows(table, 0))
+    training = config["training"]
+    method = methods.get("forest")
+    result = train_and_score(method, "small", 0, 0, splits["train"], splits["test"], training,
+                             "cpu")
+    assert result.model is not None
+    model = pipeline / "models" / "forest" / "small_standoff0_fold0_seed0.model"
+    data = {**config, "templates": {**config["templates"], "size": 8}}
+    model_archive.save(result.model, model,
+                       model_info(result.metrics, data, result.settings, method))
+    empty = pipeline / "models" / "forest" / "medium_standoff0_fold0_seed0.model"
+    empty.write_bytes(b"")  # a group without training data: no model, no card
+    summary = pd.DataFrame([{"group": "small", "standoff": 0, "method": "forest",
+                             "metric": metric, "value": value, "low": value - 0.25,
+                             "high": min(value + 0.125, 1.0), "seeds": 1, "folds": 1,
+                             "objects": 1, "sets": 2}
+                            for metric, value in (("top1", 0.625), ("cv_top1", 0.375))])
+    summary.to_csv(pipeline / "evaluation_summary.csv", index=False)
+    closed = pd.DataFrame({"method": "forest", "group": "small", "standoff": 0, "fold": 0,
+                           "seed": 0, "set": ["cube/0", "cube/1", "cube/2"], "object": "cube",
+                           "view": [0, 1, 2], "predicted": [1, 0, 1],
+                           "success_rate": [1.0, 0.0, 0.5]})
+    closed.to_csv(pipeline / "closed_loop.csv", index=False)
+    stage = json.dumps({key: config[key] for key in ("seed", "release", "evaluation", "gripper",
+                                                      "simulation", "split")})
+    cli.main(["release", "--config", stage, "models",
+              "--release", str(release / "checksums.sha256"), "--models", str(model), str(empty),
+              "--arrays", *parts(pipeline, "npy"), "--indexes", *parts(pipeline, "parquet"),
+              "--summary", str(pipeline / "evaluation_summary.csv"),
+              "--closed-loop", str(pipeline / "closed_loop.csv"),
+              "--index", str(release / "models" / "models.csv")])
+    return release, model
+
+
+def test_a_release_carries_its_models_with_cards_checksummed(pipeline, config, tmp_path):
+    release, model = release_with_models(pipeline, config, tmp_path)
+    copied = release / "models" / "forest-small_standoff0_fold0_seed0.model"
+    assert copied.read_bytes() == model.read_bytes()
+    assert sorted(p.name for p in (release / "models").iterdir()) == [
+        copied.name, f"{copied.name}.md", "models.csv"]  # the empty model left out
+    assert release_data.verify(release) == []
+    manifest = release_data.read_manifest(release)
+    assert [m["file"] for m in manifest["models"]] == [f"models/{copied.name}"]
+    assert f"models/{copied.name}" in manifest["files"]
+    listing = (release / "checksums.sha256").read_text()
+    assert f"{release_data.sha256(copied)}  models/{copied.name}" in listing
+    card = (release / "models" / f"{copied.name}.md").read_text()
+    assert "topgrasp-tiny-1.0.0" in card and "0123456789ab" in card
+    # The MLflow training run's digest of its data, and the release file's sha256.
+    trained = [pipeline / "dataset" / f"small_train.{suffix}" for suffix in ("npy", "parquet")]
+    digest = tracking.data_input("small_train", trained, "training")["digest"]
+    assert f"small_train `{digest}`" in card
+    assert release_data.sha256(release / "templates" / "small-train.npy") in card
+    assert "0.625 [0.375, 0.750]" in card  # its Table 5 row, not cv_top1's
+    # Closed loop: 1.0, 0.0, 0.5 over one object's three views (the interval of one object).
+    assert "Closed-loop success" in card and "0.500 [0.500, 0.500]" in card
+    assert "8.5 cm opening" in card and "metres" in card and "## Licence" in card
+    table = pd.read_csv(release / "models" / "models.csv")
+    assert table[["top1", "closed_loop"]].iloc[0].tolist() == [0.625, 0.5]
+    data = bytearray(copied.read_bytes())
+    data[len(data) // 2] ^= 1
+    copied.write_bytes(bytes(data))
+    assert f"altered: models/{copied.name} (its checksum differs)" in release_data.verify(release)
+
+
+def test_predict_loads_a_released_model(pipeline, config, tmp_path, capsys):
+    release, model = release_with_models(pipeline, config, tmp_path)
+    copied = release / "models" / "forest-small_standoff0_fold0_seed0.model"
+    assert model_archive.load(copied)[1] == model_archive.load(model)[1]
+    grid = np.linspace(-0.03, 0.03, 31)  # a flat 6 x 6 cm patch seen from 0.5 m above
+    points = np.stack([*np.meshgrid(grid, grid), np.zeros((31, 31))], axis=-1).reshape(-1, 3)
+    cloud = tmp_path / "patch.ply"
+    o3d.io.write_point_cloud(str(cloud), o3d.geometry.PointCloud(
+        o3d.utility.Vector3dVector(points)))
+    capsys.readouterr()
+    cli.main(["predict", "--model", str(copied), "--cloud", str(cloud),
+              "--viewpoint", "0", "0", "0.5", "--contact-points", "4"])
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["method"] == "forest" and printed["group"] == "small"
+    assert np.linalg.norm(points - printed["grasp"]["contact"], axis=1).min() < 1e-9
+
+
+def test_the_card_has_a_hugging_face_header_naming_the_splits_it_has(pipeline, config,
+                                                                     tmp_path):
+    release = build(pipeline, config, tmp_path / "topgrasp-tiny-1.0.0")
+    card = (release / "README.md").read_text()
+    header = release_meta.read_front_matter(card)
+    assert header["license"] == "unknown" and header["task_categories"] == ["robotics"]
+    assert header["size_categories"] == ["n<1K"] and "small" in header["tags"]
+    assert header["configs"] == [{"config_name": "default", "data_files": [
+        {"split": "train", "path": "hypotheses/*-train.parquet"},
+        {"split": "test", "path": "hypotheses/*-test.parquet"}]}]
+    assert card.split("\n---\n", 1)[1].lstrip().startswith("# topgrasp-tiny-1.0.0")
+
+
+def test_a_split_without_shards_is_not_in_the_header(tmp_path, config):
+    """Every object in train: no test shard, so no test split in the header."""
+    results = hand_made_results(tmp_path / "results", {"ball": "train", "cube": "train"},
+                                config)
+    release = build(results, {**config, "release": {**config["release"], "license": "mit"}},
+                    tmp_path / "topgrasp-tiny-1.0.0")
+    header = release_meta.read_front_matter((release / "README.md").read_text())
+    assert header["license"] == "mit"
+    assert [f["split"] for f in header["configs"][0]["data_files"]] == ["train"]
+
+
+@pytest.mark.parametrize(("rows", "bucket"), [(0, "n<1K"), (999, "n<1K"), (1000, "1K<n<10K"),
+                                              (15_620, "10K<n<100K"), (6_200_000, "1M<n<10M")])
+def test_size_categories_are_hugging_faces_buckets(rows, bucket):
+    assert release_meta.size_category(rows) == bucket
+
+
+def test_mlcroissant_validates_the_releases_croissant_file(pipeline, config, tmp_path):
+    import mlcroissant as mlc
+
+    release = build(pipeline, config, tmp_path / "topgrasp-tiny-1.0.0")
+    path = release / "croissant.json"
+    dataset = mlc.Dataset(jsonld=path)
+    assert not dataset.metadata.ctx.issues.errors
+    described = json.loads(path.read_text())
+    files = {f["contentUrl"]: f for f in described["distribution"] if "contentUrl" in f}
+    for name in ("hypotheses/small-train.parquet", "templates/small-test.npy", "catalog.csv",
+                 "objects/ball/object.urdf"):
+        assert files[name]["sha256"] == release_data.sha256(release / name)
+    assert files["hypotheses/small-train.parquet"]["encodingFormat"] == "application/x-parquet"
+    (record_set,) = described["recordSet"]
+    fields = {f["name"]: f["dataType"] for f in record_set["field"]}
+    columns = pd.read_parquet(release / "hypotheses" / "small-train.parquet").columns
+    assert list(fields) == list(columns)
+    assert fields["object"] == "sc:Text" and fields["p_0"] == "sc:Float"
+    assert fields["view"] == "sc:Integer"
+    records = list(dataset.records("hypotheses"))
+    assert len(records) == release_data.read_manifest(release)["rows"]

@@ -11,6 +11,7 @@ results/release/topgrasp-{name}-{version}/ from the pipeline's own files:
     templates/{group}-{split}.npy      N×3×H×W float16, row k = the shard's row k
     catalog.csv, split.csv, stats.csv  every object; train / test; sizes and data ratios
     config.yaml                        every setting that made the data
+    croissant.json                     the MLCommons Croissant description (release_meta)
     objects/{object}/                  mesh.obj, collision.obj, object.urdf (accepted objects)
     manifest.json, checksums.sha256    schema version, files, rows; sha256 of every file
 
@@ -29,7 +30,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from topgrasp import io, release_card, release_data
+from topgrasp import io, release_card, release_data, release_meta, release_models
 from topgrasp.dataset import parts
 from topgrasp.stage import Input, Output, Stage
 from topgrasp.summary import CONFIGFILES_ENV
@@ -64,6 +65,7 @@ STEPS = {
                             "results/release/topgrasp-{name}-{version}/, is the release"),
     }),
     "verify": Stage(help="check a release's checksums and manifest; exit 1 on any problem"),
+    "models": release_models.STEP,
 }
 
 
@@ -72,12 +74,13 @@ def add_arguments(parser, step: str) -> None:
         parser.add_argument("--objects", nargs="+", required=True, help="object names")
         parser.add_argument("--config-hash", required=True,
                             help="the whole config's hash (as the MLflow parent run's tag)")
-    else:
+    elif step == "verify":
         parser.add_argument("path", help="a release folder")
 
 
 def run(args) -> Logged | None:
-    return build(args) if args.step == "build" else verify(args)
+    return {"build": build, "verify": verify, "models": release_models.add_models}[args.step](
+        args)
 
 
 def verify(args) -> None:
@@ -189,16 +192,18 @@ def build(args) -> Logged:
         "config_hash": args.config_hash, "commit": git_commit(),
         "config_files": os.environ.get(CONFIGFILES_ENV, "n/a"),
         "created": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
-        "packages": package_versions(),
+        "packages": package_versions(), "rows": sum(s["rows"] for s in shards),
     }
     first = np.load(folder / shards[0]["templates"], mmap_mode="r") if shards else None
     template_shape = list(first.shape[1:]) if shards else []
-    io.write_text(folder / "README.md", release_card.card(
-        facts, data_config, shards, template_shape, catalog, pd.read_csv(args.stats),
-        objects, folder))
+    licence = release_meta.data_licence(args.config["release"]["license"])
+    text = release_card.card(facts, data_config, shards, template_shape, catalog,
+                             pd.read_csv(args.stats), objects, folder, licence)
+    io.write_text(folder / "README.md", text)
+    release_meta.write_croissant(folder, facts, shards, licence, release_card.intro(
+        facts, data_config, facts["rows"], template_shape, objects))
     manifest = {"schema_version": release_data.SCHEMA_VERSION, **facts,
-                "template_shape": template_shape, "objects": objects,
-                "rows": sum(s["rows"] for s in shards), "shards": shards,
+                "template_shape": template_shape, "objects": objects, "shards": shards,
                 "files": {name: {"bytes": (folder / name).stat().st_size}
                           for name in release_data.files_in(folder)}}
     (folder / release_data.MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")

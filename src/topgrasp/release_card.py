@@ -9,6 +9,8 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
+from topgrasp import release_meta
+
 # What can be said of each source's meshes (topgrasp.sources); the card lists the sources
 # its objects come from.
 LICENSES = {
@@ -62,12 +64,15 @@ def table(rows, header) -> str:
 
 
 def card(facts: dict, config: dict, shards: list, template_shape: list, catalog: pd.DataFrame,
-         stats: pd.DataFrame, objects: list, folder: Path) -> str:
-    """The card's Markdown. `facts`: name, version, config hash, commit, config files, date,
-    package versions; `config`: the data's config blocks; `shards`: the manifest's."""
+         stats: pd.DataFrame, objects: list, folder: Path, licence: str) -> str:
+    """The card's Markdown, under its Hugging Face header. `facts`: name, version, config
+    hash, commit, config files, date, package versions; `config`: the data's config blocks;
+    `shards`: the manifest's; `licence`: the data's (release_meta.data_licence)."""
     rows = sum(s["rows"] for s in shards)
     simulation, labels = config["simulation"], config["labels"]
+    groups = sorted(set(catalog.loc[catalog["object"].isin(objects), "group"]))
     sections = [
+        release_meta.front_matter(facts["name"], shards, licence, groups),
         f"# {facts['name']}: grasp hypotheses with physics labels",
         intro(facts, config, rows, template_shape, objects),
         "## Files\n\n" + files(shards, folder),
@@ -79,7 +84,7 @@ def card(facts: dict, config: dict, shards: list, template_shape: list, catalog:
         "## Labels and their noise\n\n" + noise(simulation, labels, folder, shards),
         "## Sizes and data ratios\n\n" + sizes(stats, catalog),
         "## Intended use\n\n" + intended_use(config["gripper"]["max_opening"]),
-        "## Licences\n\n" + licences(catalog, objects),
+        "## Licences\n\n" + licences(catalog, objects, licence),
         "## Checking a copy\n\n" + CHECKING,
         "## Citation\n\n" + CITATION,
     ]
@@ -244,14 +249,19 @@ def sizes(stats: pd.DataFrame, catalog: pd.DataFrame) -> str:
             + note)
 
 
-def licences(catalog: pd.DataFrame, objects: list) -> str:
+def licences(catalog: pd.DataFrame, objects: list, licence: str) -> str:
     sources = catalog[catalog["object"].isin(objects)]["source"].value_counts()
     lines = [f"- **{source}** ({count} objects): {LICENSES.get(source, 'unknown source')}"
              for source, count in sources.items()]
+    stated = (f"The release's own licence, as its config states it (`release.license`): "
+              f"**{licence}**." if licence != "unknown" else "The release's own licence is "
+              "whoever publishes it to state (`release.license`; the header says unknown).")
+    project = release_meta.project_licence()
+    code = (f"topgrasp, which made it, is under {project}." if project else
+            "The topgrasp package that made it states no licence at the commit above.")
     return ("The meshes in objects/ come from these sources:\n\n" + "\n".join(lines)
-            + "\n\nThe templates, labels and tables were made by topgrasp from them. The "
-            "release's own licence is whoever publishes it to state; the topgrasp repository "
-            "states none at the commit above.")
+            + "\n\nThe templates, labels and tables were made by topgrasp from them. "
+            + stated + " " + code)
 
 
 def intended_use(opening: float) -> str:

@@ -29,3 +29,28 @@ rule release:
     shell:
         "topgrasp release --config {params.config:q} --rule release build {params.files}"
         " --objects {params.objects:q} --config-hash {params.config_hash} > {log:q} 2>&1"
+
+
+# The run's final models with a model card each, added to the release (topgrasp.release_models):
+# its own target, so that `release` still needs no training; it needs the whole run (Table 5
+# and the closed loop), and rewrites the release's manifest and checksums to cover the models.
+rule release_models:
+    input:
+        release=rules.release.output.checksums,
+        models=expand(f"results/models/{TRAINING_JOBS}.model", **TRAINING),
+        arrays=DATASET_ARRAYS,
+        indexes=DATASET_INDEXES,
+        summary="results/evaluation/summary.csv",
+        closed_loop=rules.report.output.closed_loop_csv,
+    output:
+        index=f"{RELEASE}/models/models.csv",
+    log:
+        "logs/release_models.log",
+    conda:
+        "../envs/topgrasp.yaml"
+    params:
+        config=stage_config("release", "evaluation", "gripper", "simulation", "split"),
+        files=stage_files,
+    shell:
+        "topgrasp release --config {params.config:q} --rule release_models models"
+        " {params.files} > {log:q} 2>&1"

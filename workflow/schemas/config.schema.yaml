@@ -309,6 +309,8 @@ properties:
              description: "The release's name; null: the stem of the last --configfile (config/study.yaml gives study), default for the embedded config."}
       version: {type: string, pattern: "^[A-Za-z0-9_.-]+$", default: "1.0.0",
                 description: "The release's version; raise it whenever the data of a published name change."}
+      license: {type: ["string", "null"], pattern: "^[A-Za-z0-9_.+-]+$", default: null,
+                description: "The data's licence as the Hugging Face header and croissant.json state it (an identifier such as cc-by-4.0 or other); null: unknown, and the card says that whoever publishes the release must state it. The licence of each mesh source is on the card either way."}
   training:
     type: object
     additionalProperties: false

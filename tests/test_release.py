@@ -358,3 +358,50 @@ def test_mlcroissant_validates_the_releases_croissant_file(pipeline, config, tmp
     assert fields["view"] == "sc:Integer"
     records = list(dataset.records("hypotheses"))
     assert len(records) == release_data.read_manifest(release)["rows"]
+
+
+@pytest.mark.slow
+def test_release_models_on_the_smoke_run_releases_every_model_predict_loads(smoke_runs,
+                                                                           tmp_path, capsys):
+    """`snakemake release_models` on a copy of the finished smoke run (with its records):
+    only the release and release_models jobs run; every trained model is in the release,
+    verified, and predicts what its original predicts; croissant.json reads every row."""
+    import mlcroissant as mlc
+
+    run = tmp_path / "run"
+    shutil.copytree(smoke_runs[0], run, symlinks=True)
+    done = snakemake(run, "-j2", "release_models")
+    assert re.search(r"^total\s+2$", done.stdout + done.stderr, re.MULTILINE)
+    release = run / "results" / "release" / "topgrasp-smoke-1.0.0"
+    assert release_data.verify(release) == []
+    trained = sorted(p for p in (run / "results" / "models").glob("*/*.model")
+                     if p.stat().st_size > 0)
+    listed = pd.read_csv(release / "models" / "models.csv")
+    assert sorted(listed["file"]) == sorted(f"models/{p.parent.name}-{p.name}" for p in trained)
+    summary = pd.read_csv(run / "results" / "evaluation" / "summary.csv")
+    row = listed.iloc[0]
+    top1 = summary[(summary["method"] == row["method"]) & (summary["group"] == row["group"])
+                   & (summary["standoff"] == row["standoff"]) & (summary["metric"] == "top1")]
+    card = (release / row["card"]).read_text()
+    assert f"{top1['value'].iloc[0]:.3f} [{top1['low'].iloc[0]:.3f}" in card
+    # The released file predicts what the run's own does, on a view the pipeline rendered.
+    split = pd.read_csv(run / "results" / "dataset" / "split.csv")
+    seen = split.loc[split["group"] == row["group"], "object"].iloc[0]
+    with np.load(run / "results" / "views" / f"{seen}.npz") as views:
+        points = views["points"][views["view_offsets"][0]:views["view_offsets"][1]]
+        eye = views["camera_poses"][0][:3, 3]
+    cloud = tmp_path / "view.ply"
+    o3d.io.write_point_cloud(str(cloud), o3d.geometry.PointCloud(
+        o3d.utility.Vector3dVector(points.astype(np.float64))))
+    printed = []
+    for model in (release / row["file"],
+                  run / "results" / "models" / row["method"] / row["file"].split("-", 1)[1]):
+        capsys.readouterr()
+        cli.main(["predict", "--model", str(model), "--cloud", str(cloud),
+                  "--viewpoint", *map(str, eye)])
+        printed.append(json.loads(capsys.readouterr().out))
+    assert printed[0] == printed[1]
+    header = release_meta.read_front_matter((release / "README.md").read_text())
+    assert [f["split"] for f in header["configs"][0]["data_files"]] == ["train", "test"]
+    records = mlc.Dataset(jsonld=release / "croissant.json").records("hypotheses")
+    assert sum(1 for _ in records) == release_data.read_manifest(release)["rows"]

@@ -140,6 +140,9 @@ def add_models(args) -> tracking.Logged:
     if checksums.name != release_data.CHECKSUMS or not (folder / release_data.MANIFEST).is_file():
         raise SystemExit(f"--release must name a release's {release_data.CHECKSUMS} "
                          f"beside its {release_data.MANIFEST}: {args.release}")
+    if Path(args.index) != folder / "models" / "models.csv":
+        raise SystemExit(f"--index must be the release's models/models.csv "
+                         f"({folder / 'models' / 'models.csv'}): {args.index}")
     release = release_data.read_manifest(folder)
     sums = dict(line.split("  ", 1)[::-1] for line in checksums.read_text().splitlines())
     settings = args.config["evaluation"]
@@ -147,7 +150,8 @@ def add_models(args) -> tracking.Logged:
     evaluated = {source: {(r.group, r.standoff, r.method, r.metric): r for r in table.itertuples()}
                  for source, table in (("summary", io.read_csv(args.summary)),
                                        ("closed_loop", closed))}
-    out = folder / "models"
+    # Written beside the release, then moved in: a failed job leaves the release as it was.
+    out = folder.with_name(f".{folder.name}.models.partial")
     shutil.rmtree(out, ignore_errors=True)
     out.mkdir()
     listed = []
@@ -174,6 +178,8 @@ def add_models(args) -> tracking.Logged:
                        "closed_loop_high": success.high if success else None,
                        "trained_on": ";".join(p["digest"] for p in trained)})
     pd.DataFrame(listed).to_csv(out / "models.csv", index=False)
+    shutil.rmtree(folder / "models", ignore_errors=True)
+    os.replace(out, folder / "models")
     manifest = {**release, "models": [{k: m[k] for k in ("file", "card", "method", "group",
                                                          "standoff", "fold", "seed")}
                                       for m in listed]}
@@ -183,6 +189,6 @@ def add_models(args) -> tracking.Logged:
     release_data.write_checksums(folder)
     # models.csv is the rule's output and checksums.sha256 its input: written after it, the
     # output would look older than its input to Snakemake's mtime check (a rerun each time).
-    os.utime(out / "models.csv")
+    os.utime(args.index)
     print(f"{folder}: {len(listed)} model(s) with their cards")
     return tracking.Logged(params={"release": folder.name}, metrics={"models": len(listed)})

@@ -30,6 +30,7 @@ BENCHMARKS = [
     ("Parallel scaling", "bench_scaling.py"),
     ("Snakemake's scheduler", "bench_scheduler.py"),
     ("Scale model", "scale_model.py"),
+    ("Interval calibration", "bench_calibration.py"),
 ]
 
 

@@ -1,7 +1,9 @@
 """Bootstrap intervals over test objects (the sets of one object are not independent: an
-object is resampled with all its sets) and over all configured seeds; with folds
-(split.folds), over the folds too: a resample draws folds, then objects within each drawn
-fold (fold_object_weights), so the interval also covers another draw of training objects.
+object is resampled with all its sets) and over all configured seeds; with partitions
+(split.repeats), over the partitions too, drawn independently of the objects
+(repeat_weights), so the interval also covers the training objects' effect on a model.
+fold_object_weights (folds, then their objects) is kept for the calibration benchmark, which
+shows it miscalibrated (topgrasp.calibration).
 
 A metric is a mean over sets. For one method, each seed's per-set values are summed per
 object; a resample draws the objects with replacement (multinomial counts, the same draws for
@@ -40,21 +42,60 @@ def fold_object_weights(object_fold: np.ndarray, samples: int, seed: int) -> np.
     return weights
 
 
-def seed_mean(sets: pd.DataFrame, column: str, objects: np.ndarray, weights: np.ndarray):
+def repeat_weights(objects: int, repeats: int, samples: int, seed: int):
+    """(object counts (samples, objects), partition counts (samples, repeats)): objects and
+    partitions (split.repeats) drawn independently, each with replacement, so the interval
+    covers the objects' variance and the partitions', the training objects' effect on a model
+    (docs/learning.md, topgrasp.calibration). The objects' counts are object_weights' own;
+    with one partition it counts once in every resample (objects alone)."""
+    weights = object_weights(objects, samples, seed)
+    if repeats <= 1:
+        return weights, np.ones((samples, max(repeats, 1)))
+    rng = np.random.default_rng([seed, repeats])
+    return weights, rng.multinomial(repeats, np.full(repeats, 1 / repeats), size=samples)
+
+
+def seed_mean(sets: pd.DataFrame, column: str, objects: np.ndarray, weights):
     """The mean over seeds of the per-set mean of `column` (sets where it is NaN left out):
     (value on the sample itself, value on each resample). `objects` sorted, `weights` from
-    object_weights."""
+    object_weights, or repeat_weights' pair with the partitions in `sets`' column `repeat`:
+    each partition's mean, then their mean over the resample's drawn partitions."""
+    object_counts, repeat_counts = weights if isinstance(weights, tuple) else (weights, None)
     points, resampled = [], []
     for _, one in sets.groupby("seed", sort=True):
-        values = one[column].to_numpy(float)
-        known = ~np.isnan(values)
-        index = np.searchsorted(objects, one["object"].to_numpy())[known]
-        sums = np.bincount(index, values[known], minlength=len(objects))
-        counts = np.bincount(index, minlength=len(objects)).astype(float)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            points.append(sums.sum() / counts.sum())
-            resampled.append((weights @ sums) / (weights @ counts))
+        each = {}
+        for repeat, part in partitions(one):
+            values = part[column].to_numpy(float)
+            known = ~np.isnan(values)
+            index = np.searchsorted(objects, part["object"].to_numpy())[known]
+            sums = np.bincount(index, values[known], minlength=len(objects))
+            counts = np.bincount(index, minlength=len(objects)).astype(float)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                each[repeat] = sums.sum() / counts.sum(), (object_counts @ sums) / (
+                    object_counts @ counts)
+        point, again = over_partitions(each, repeat_counts)
+        points.append(point)
+        resampled.append(again)
     return float(np.mean(points)), np.mean(resampled, axis=0)
+
+
+def partitions(sets: pd.DataFrame):
+    """(partition, its rows) of `sets`: by its column `repeat`, else all of them as one."""
+    return sets.groupby("repeat", sort=True) if "repeat" in sets else [(0, sets)]
+
+
+def over_partitions(each: dict, repeat_counts) -> tuple[float, np.ndarray]:
+    """The mean of the partitions' (value, resampled) of `each` (partition -> pair): plain on
+    the sample, weighted by how often each resample draws the partition (repeat_weights'
+    counts, whose column r is partition r) on the resamples."""
+    repeats = sorted(each)
+    point = float(np.mean([each[r][0] for r in repeats]))
+    if repeat_counts is None or len(repeats) == 1:
+        return point, np.mean([each[r][1] for r in repeats], axis=0)
+    counts = repeat_counts[:, repeats]
+    with np.errstate(invalid="ignore"):
+        again = sum(counts[:, k] * each[r][1] for k, r in enumerate(repeats))
+    return point, again / counts.sum(axis=1)
 
 
 def percentile_interval(samples: np.ndarray, confidence: float) -> tuple[float, float]:

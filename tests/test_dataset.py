@@ -85,3 +85,21 @@ def test_sets_kinds_and_angle_limit():
     assert stats["data_ratio"] == pytest.approx(4 / 6)
     assert (stats["sets_Iplus"], stats["sets_Iminus"], stats["sets_Iplusminus"]) == (1, 2, 2)
     assert stats["sets_with_positive"] == 1.0
+
+
+@pytest.mark.parametrize("folds", [1, 3])
+def test_repeats_are_new_partitions_of_the_same_objects_the_first_as_without(folds):
+    table = objects({"bottles": (6, 4), "small": (7, 2), "medium": (3, 3), "large": (2, 4)})
+    single = split_objects(table, 0.3, seed=0, folds=folds)
+    repeated = split_objects(table, 0.3, seed=0, folds=folds, repeats=3)
+    assert repeated.iloc[:len(single)].equals(single)  # partition 0: today's, byte for byte
+    for repeat in range(3):
+        names = part_names(folds, repeat)
+        mine = repeated[repeated["split"].isin(names)]
+        assert mine["object"].tolist() == sorted(table["object"])  # every object once
+        if repeat:
+            renamed = mine["split"].str.removeprefix(f"repeat{repeat}_").to_numpy()
+            assert not np.array_equal(renamed, single["split"].to_numpy())  # a new partition
+    for job in range(3 * folds):  # job j: fold j % folds of partition j // folds
+        train, test = fold_parts(job, folds)
+        assert sorted([*train, test]) == sorted(part_names(folds, job // folds))

@@ -357,3 +357,21 @@ def test_protocols_table_shows_both_readings_with_predicted_shares():
     assert frame.loc["(b) CNN, natural threshold", "Small"].startswith("0.00 [")
     assert frame.loc["(a) CNN, τ cross-validated", "Small"].endswith(", 100% predicted positive")
     assert frame.loc["(b) OURS − best baseline", "Small"].startswith("+0.25 [")
+
+
+def test_partitions_are_decoded_and_resampled_beside_the_objects():
+    from topgrasp.evaluate import resample_weights, with_partitions
+
+    sets = pd.DataFrame({"fold": [0, 1, 2, 3], "object": ["a", "b", "a", "b"], "seed": 0,
+                         "top1": [1.0, 0.0, 0.0, 0.0]})
+    assert with_partitions(sets, 4).equals(sets)  # one partition: as it was
+    decoded = with_partitions(sets, 2)
+    assert decoded["fold"].tolist() == [0, 1, 0, 1] and decoded["repeat"].tolist() == [0, 0, 1, 1]
+    objects = np.array(["a", "b"])
+    weights = resample_weights(decoded, objects, {"bootstrap": 400}, seed=0)
+    assert weights[1].shape == (400, 2)
+    point, resampled = intervals.seed_mean(decoded, "top1", objects, weights)
+    assert point == pytest.approx(0.25)  # partition 0: 0.5, partition 1: 0.0
+    # A resample draws partition 0 twice (0.5 on the objects drawn), once each, or 1 twice.
+    assert set(np.round(resampled, 6)) <= {0.0, 0.25, 0.5, 1.0}
+    assert resampled.std() > 0 and (resampled[weights[1][:, 1] == 2] == 0).all()

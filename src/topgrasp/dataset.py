@@ -21,28 +21,33 @@ import pandas as pd
 from topgrasp import io
 from topgrasp.sources import GROUPS, object_seed
 from topgrasp.stage import Input, Output, Stage
-from topgrasp.streams import LABEL_FLIP_STREAM
+from topgrasp.streams import LABEL_FLIP_STREAM, SPLIT_STREAM
 from topgrasp.tracking import Logged
 
 SPLITS = ("train", "test")
 
 
-def part_names(folds: int) -> list[str]:
-    """The split's names of a (group's) objects: train / test, or one per fold."""
-    return list(SPLITS) if folds == 1 else [f"fold{f}" for f in range(folds)]
+def part_names(folds: int, repeat: int = 0) -> list[str]:
+    """The split's names of a (group's) objects in partition `repeat` (split.repeats):
+    train / test, or one per fold; partitions after the first prefixed `repeat{r}_`."""
+    names = list(SPLITS) if folds == 1 else [f"fold{f}" for f in range(folds)]
+    return names if repeat == 0 else [f"repeat{repeat}_{name}" for name in names]
 
 
 def fold_parts(fold: int, folds: int) -> tuple[list[str], str]:
-    """(the parts fold `fold` trains on, the part it tests on)."""
+    """(the parts job `fold` trains on, the part it tests on). The training jobs' folds count
+    on through the partitions: job j is fold j % folds of partition j // folds."""
+    repeat, fold = divmod(fold, folds)
+    names = part_names(folds, repeat)
     if folds == 1:
-        return ["train"], "test"
-    names = part_names(folds)
+        return [names[0]], names[1]
     return [n for n in names if n != names[fold]], names[fold]
 
 
-def parts(folds: int) -> list[tuple[str, str]]:
+def parts(folds: int, repeats: int = 1) -> list[tuple[str, str]]:
     """The (group, part) of the training input, in the order the sets rule names them."""
-    return [(group, name) for group in GROUPS for name in part_names(folds)]
+    return [(group, name) for group in GROUPS for repeat in range(repeats)
+            for name in part_names(folds, repeat)]
 
 
 def binarize(labels: pd.DataFrame, threshold: float) -> pd.Series:
@@ -51,28 +56,43 @@ def binarize(labels: pd.DataFrame, threshold: float) -> pd.Series:
 
 
 def split_objects(objects: pd.DataFrame, test_fraction: float, seed: int,
-                  folds: int = 1) -> pd.DataFrame:
+                  folds: int = 1, repeats: int = 1) -> pd.DataFrame:
     """Assign each object (columns object, group, has_positive) to train or test, or with
-    `folds` > 1 to one of the folds (fold_objects).
+    `folds` > 1 to one of the folds (fold_objects); with `repeats` R > 1, R times, each
+    partition its own draw (split_stream), its rows after the first's under its own names
+    (part_names).
 
     Within each (group, has_positive) stratum a seeded permutation sends round(fraction · n)
     objects to test; a group with at least two objects always keeps one in each split."""
+    return pd.concat([one_split(objects, test_fraction, split_stream(seed, repeat), folds,
+                                part_names(folds, repeat)) for repeat in range(repeats)],
+                     ignore_index=True)
+
+
+def split_stream(seed: int, repeat: int) -> np.random.Generator:
+    """The draw of partition `repeat`: the first is the config seed's own stream (the split
+    as it was before split.repeats), each later one [seed, SPLIT_STREAM, repeat]."""
+    return np.random.default_rng(seed if repeat == 0 else [seed, SPLIT_STREAM, repeat])
+
+
+def one_split(objects: pd.DataFrame, test_fraction: float, rng, folds: int,
+              names: list[str]) -> pd.DataFrame:
     if folds > 1:
-        return fold_objects(objects, folds, seed)
-    rng = np.random.default_rng(seed)
+        return fold_objects(objects, folds, rng, names)
     table = objects.sort_values("object").reset_index(drop=True)
-    table["split"] = "train"
+    train, test = names
+    table["split"] = train
     for group in GROUPS:
         in_group = table.index[table["group"] == group]
         for positive in (True, False):
             stratum = in_group[table.loc[in_group, "has_positive"] == positive]
             order = rng.permutation(len(stratum))
             n_test = int(round(test_fraction * len(stratum)))
-            table.loc[stratum[order[:n_test]], "split"] = "test"
+            table.loc[stratum[order[:n_test]], "split"] = test
         splits = table.loc[in_group, "split"]
         if len(in_group) >= 2 and splits.nunique() == 1:  # tiny group: force one each way
             table.loc[in_group[rng.integers(len(in_group))],
-                      "split"] = "test" if splits.iloc[0] == "train" else "train"
+                      "split"] = test if splits.iloc[0] == train else train
     return table[["object", "group", "split"]]
 
 
@@ -94,15 +114,13 @@ def flipped_rows(rows: pd.DataFrame, rate: float, unit: str, seed: int) -> np.nd
     return keys.merge(chosen, how="left", on=list(keys.columns))["flip"].to_numpy(bool)
 
 
-def fold_objects(objects: pd.DataFrame, folds: int, seed: int) -> pd.DataFrame:
-    """Deal each group's objects into `folds` folds (split `fold0` ...): a seeded permutation
+def fold_objects(objects: pd.DataFrame, folds: int, rng, names: list[str]) -> pd.DataFrame:
+    """Deal each group's objects into `folds` folds (split `names`): a permutation (of `rng`)
     of each (group, has_positive) stratum, dealt round-robin on from where the previous
     stratum stopped, so a group's folds differ by at most one object and its objects with and
     without a positive spread evenly. A group with fewer objects than folds leaves folds
     without test objects."""
-    rng = np.random.default_rng(seed)
     table = objects.sort_values("object").reset_index(drop=True)
-    names = part_names(folds)
     table["split"] = ""
     for group in GROUPS:
         in_group = table.index[table["group"] == group]
@@ -206,7 +224,8 @@ def write_split(args) -> Logged:
     objects = catalog[["object", "group"]].assign(
         has_positive=catalog["object"].map(positive).fillna(False).astype(bool))
     split = args.config["split"]
-    table = split_objects(objects, split["test_fraction"], args.config["seed"], split["folds"])
+    table = split_objects(objects, split["test_fraction"], args.config["seed"], split["folds"],
+                          split["repeats"])
     io.write_csv(args.out, table)
     counts = table.groupby(["group", "split"]).size()
     return Logged(metrics={f"{group}/{name}/objects": n
@@ -214,14 +233,14 @@ def write_split(args) -> Logged:
 
 
 def write_sets(args) -> Logged:
-    settings = args.config["sets"]
+    settings, split = args.config["sets"], args.config["split"]
     labels = pd.read_parquet(args.labels)
-    split = io.read_csv(args.split).set_index("object")
+    assigned = io.read_csv(args.split).set_index("object")  # an object once per partition
     files = list(zip(args.objects, args.index, args.templates, strict=True))
     rows = []
-    for (group, name), array_path, index_path in zip(parts(args.config["split"]["folds"]),
+    for (group, name), array_path, index_path in zip(parts(split["folds"], split["repeats"]),
                                                      args.arrays, args.indexes, strict=True):
-        objects = split.index[(split["group"] == group) & (split["split"] == name)]
+        objects = assigned.index[(assigned["group"] == group) & (assigned["split"] == name)]
         tables, arrays = [], []
         for obj, index, templates in files:
             if obj not in objects:

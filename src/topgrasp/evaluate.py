@@ -172,7 +172,7 @@ def score_file_sets(scores: pd.DataFrame, max_k: int) -> pd.DataFrame:
 
 
 SUMMARY_COLUMNS = ["group", "standoff", "method", "metric", "value", "low", "high", "seeds",
-                   "folds", "objects", "sets"]
+                   "folds", "repeats", "objects", "sets"]
 
 
 def metric_names(max_k: int) -> list[str]:
@@ -180,16 +180,18 @@ def metric_names(max_k: int) -> list[str]:
 
 
 def resample_weights(part: pd.DataFrame, objects: np.ndarray, settings: dict, seed: int):
-    """The bootstrap's (resamples, objects) weights for per-set rows `part` of one group:
-    folds, then objects (intervals.fold_object_weights) where each object lies in one fold
-    (test sets) and evaluation.resample_folds is on; else objects alone (as for training
-    sets, whose objects lie in several folds' training data)."""
-    if settings.get("resample_folds", True) and "fold" in part:
-        by_object = part.groupby("object")["fold"]
-        if (by_object.nunique() == 1).all():
-            object_fold = by_object.first().reindex(objects).to_numpy()
-            return intervals.fold_object_weights(object_fold, settings["bootstrap"], seed)
-    return intervals.object_weights(len(objects), settings["bootstrap"], seed)
+    """The bootstrap's weights for per-set rows `part` of one group: the objects' counts
+    (resamples, objects) and, with partitions (split.repeats, the rows' column `repeat`), the
+    partitions' drawn independently of them (intervals.repeat_weights, the interval that held
+    its coverage in topgrasp.calibration)."""
+    repeats = int(part["repeat"].max()) + 1 if "repeat" in part and len(part) else 1
+    return intervals.repeat_weights(len(objects), repeats, settings["bootstrap"], seed)
+
+
+def interval_method(repeats: int) -> str:
+    """The interval's name, as differences.csv gives it."""
+    return (f"bootstrap over objects and {repeats} partitions" if repeats > 1 else
+            "bootstrap over objects (one partition: the training objects' effect not covered)")
 
 
 def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed: int,
@@ -217,6 +219,7 @@ def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed
                                 "metric": name, "value": point, "low": low, "high": high,
                                 "seeds": mine["seed"].nunique(),
                                 "folds": mine["fold"].nunique() if "fold" in mine else 1,
+                                "repeats": mine["repeat"].nunique() if "repeat" in mine else 1,
                                 "objects": len(objects),
                                 "sets": mine["set"].nunique()})
     return pd.DataFrame(summary, columns=SUMMARY_COLUMNS), samples_of
@@ -227,23 +230,31 @@ def column_mean(column: str, sets: pd.DataFrame, objects, weights):
     return intervals.seed_mean(sets, column, objects, weights)
 
 
-def decision_auroc(sets: pd.DataFrame, objects: np.ndarray, weights: np.ndarray):
+def decision_auroc(sets: pd.DataFrame, objects: np.ndarray, weights):
     """The AUROC of the top score between the sets whose top pick is positive and the sets
     without a positive (sets whose pick misses an existing positive are left out), the mean
-    over folds and seeds: (value, resampled), over the same resampled objects as every other
-    metric."""
+    over folds, partitions and seeds: (value, resampled), over the same resampled objects
+    (and partitions) as every other metric."""
+    object_counts, repeat_counts = weights
     points, resampled = [], []
     for _, seed in sets.groupby("seed", sort=True):
-        # Scores of different folds' models are not on one scale: an AUROC per fold, then
-        # their mean (where a resample draws no positive or no negative of a fold, the others').
-        folds = [intervals.resampled_auroc(
-            one["top_score"].to_numpy(float), np.searchsorted(objects, one["object"].to_numpy()),
-            one["top_y"].to_numpy() > 0, one["has_positive"].to_numpy() == 0, weights)
-            for _, one in seed.groupby("fold" if "fold" in seed else np.zeros(len(seed)))]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # all NaN: stays NaN
-            points.append(np.nanmean([point for point, _ in folds]))
-            resampled.append(np.nanmean([again for _, again in folds], axis=0))
+        each = {}
+        for repeat, part in intervals.partitions(seed):
+            # Scores of different folds' models are not on one scale: an AUROC per fold, then
+            # their mean (where a resample draws no positive or no negative of a fold, the
+            # others').
+            folds = [intervals.resampled_auroc(
+                one["top_score"].to_numpy(float),
+                np.searchsorted(objects, one["object"].to_numpy()), one["top_y"].to_numpy() > 0,
+                one["has_positive"].to_numpy() == 0, object_counts)
+                for _, one in part.groupby("fold" if "fold" in part else np.zeros(len(part)))]
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # all NaN: stays NaN
+                each[repeat] = (np.nanmean([point for point, _ in folds]),
+                                np.nanmean([again for _, again in folds], axis=0))
+        point, again = intervals.over_partitions(each, repeat_counts)
+        points.append(point)
+        resampled.append(again)
     return float(np.mean(points)), np.mean(resampled, axis=0)
 
 
@@ -346,13 +357,24 @@ def summary_metrics(summary: pd.DataFrame, differences: pd.DataFrame) -> dict:
     return metrics
 
 
+def with_partitions(sets: pd.DataFrame, folds: int) -> pd.DataFrame:
+    """`sets` with each job's fold as split.folds counts it and its partition (`repeat`): the
+    training jobs' folds count on through the partitions (dataset.fold_parts). Without
+    partitions (every fold below `folds`), as it is."""
+    if not len(sets) or sets["fold"].max() < folds:
+        return sets
+    job = sets["fold"].astype(int)
+    return sets.assign(fold=job % folds, repeat=job // folds)
+
+
 def run(args) -> tracking.Logged:
     settings = args.config["evaluation"]
     tables = [score_file_sets(pd.read_parquet(path), settings["precision_at"])
               for path in args.scores]
     empty = pd.DataFrame(columns=["method", "group", "standoff", "fold", "seed", "split",
                                   "set", "object"])  # no group had training data
-    sets = pd.concat([t for t in tables if len(t)] or [empty], ignore_index=True)
+    sets = with_partitions(pd.concat([t for t in tables if len(t)] or [empty],
+                                     ignore_index=True), args.config["split"]["folds"])
     summary, differences = summarize(sets, settings, args.config["seed"])
     io.write_parquet(args.sets, sets)
     io.write_csv(args.summary, summary)

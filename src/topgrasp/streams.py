@@ -20,6 +20,9 @@ their draws never repeat the labels' numbers and each is reproducible on its own
                                                 label is flipped (training.label_flips; per
                                                 grasp, without the view)
 
+Not per object: [config seed, SPLIT_STREAM, repeat] deals the objects of split.repeats' later
+partitions (the first is the config seed's own stream, topgrasp.dataset.split_stream).
+
 A new draw takes a new id here: reusing one would correlate two draws that should not be."""
 
 EXECUTION_STREAM = 1
@@ -28,3 +31,4 @@ VIEWPOINT_STREAM = 3
 TRIAL_STREAM = 4
 RANDOM_STREAM = 5
 LABEL_FLIP_STREAM = 6
+SPLIT_STREAM = 7

@@ -76,7 +76,9 @@ def data_cell(found: dict, group: str, standoff: int, metric: str) -> str:
 
 def test_statistics(stats: pd.DataFrame) -> pd.DataFrame:
     """Per group, the data ratios of its test hypotheses (stats.csv): the test split's, or
-    with folds, of all the folds' parts together (every object is a test object once)."""
+    with folds, of all the folds' parts together (every object is a test object once); of the
+    first partition (split.repeats: the others hold the same objects)."""
+    stats = stats[~stats["split"].str.startswith("repeat")]
     test = stats[stats["split"] == "test"]
     if len(test) or not stats["split"].str.startswith("fold").any():
         return test.set_index("group")

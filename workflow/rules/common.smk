@@ -90,10 +90,17 @@ def source_mesh(wildcards):
 DATA_OUTPUTS = expand(
     ["results/views/{object}.npz", "results/robustness/{object}.parquet"], object=OBJECTS.index
 )
-# The training input, one array and index per (group, part): train / test, or a part per fold.
+# The training input, one array and index per (group, part): train / test, or a part per fold,
+# per partition (split.repeats). The training jobs' folds count on through the partitions
+# (dataset.fold_parts); execute and the closed loop take the first partition's, range(FOLDS).
 FOLDS = config["split"]["folds"]
-DATASET_ARRAYS = [f"results/dataset/{group}_{part}.npy" for group, part in parts(FOLDS)]
-DATASET_INDEXES = [f"results/dataset/{group}_{part}.parquet" for group, part in parts(FOLDS)]
+TRAINING_FOLDS = range(FOLDS * config["split"]["repeats"])
+DATASET_PARTS = parts(FOLDS, config["split"]["repeats"])
+DATASET_ARRAYS = [f"results/dataset/{group}_{part}.npy" for group, part in DATASET_PARTS]
+DATASET_INDEXES = [f"results/dataset/{group}_{part}.parquet" for group, part in DATASET_PARTS]
+# The release packs the first partition's (the split as one partition has it).
+RELEASE_ARRAYS = [f"results/dataset/{group}_{part}.npy" for group, part in parts(FOLDS)]
+RELEASE_INDEXES = [f"results/dataset/{group}_{part}.parquet" for group, part in parts(FOLDS)]
 
 
 def fold_files(which, suffix, regime_level=None):
@@ -130,12 +137,12 @@ TRAINING = dict(
     method=METHODS,
     group=GROUPS,
     standoff=config["training"]["standoffs"],
-    fold=range(FOLDS),
+    fold=TRAINING_FOLDS,
     seed=config["training"]["seeds"],
 )
 TRAINING_SCORES = expand(f"results/scores/{TRAINING_JOBS}.parquet", **TRAINING)
 EXECUTIONS = [
-    *expand(f"results/execution/{TRAINING_JOBS}.parquet", **TRAINING),
+    *expand(f"results/execution/{TRAINING_JOBS}.parquet", **{**TRAINING, "fold": range(FOLDS)}),
     *expand(
         "results/execution/references/{group}_standoff{standoff}_fold{fold}.parquet",
         group=GROUPS,
@@ -238,7 +245,7 @@ def regime_jobs(pattern):
             method=REGIME_METHODS,
             group=REGIME_GROUPS,
             standoff=0,
-            fold=range(FOLDS),
+            fold=TRAINING_FOLDS,
             seed=config["training"]["seeds"],
         )
 

@@ -12,7 +12,7 @@ rule evaluate:
     conda:
         "../envs/topgrasp.yaml"
     params:
-        config=stage_config("evaluation"),
+        config=stage_config("evaluation", "split"),
         files=stage_files,
     shell:
         "topgrasp evaluate --config {params.config:q} --rule evaluate {params.files}"

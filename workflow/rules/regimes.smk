@@ -35,9 +35,9 @@ use rule sets as regime_sets with:
         labels=regime_file(LABELS_DIR, "dataset/labels.parquet"),
         split=regime_file(LABELS_DIR, "dataset/split.csv"),
     output:
-        arrays=[f"results/{SETS_DIR}/dataset/{group}_{part}.npy" for group, part in parts(FOLDS)],
+        arrays=[f"results/{SETS_DIR}/dataset/{group}_{part}.npy" for group, part in DATASET_PARTS],
         indexes=[
-            f"results/{SETS_DIR}/dataset/{group}_{part}.parquet" for group, part in parts(FOLDS)
+            f"results/{SETS_DIR}/dataset/{group}_{part}.parquet" for group, part in DATASET_PARTS
         ],
         stats=f"results/{SETS_DIR}/dataset/stats.csv",
     log:
@@ -81,7 +81,7 @@ use rule evaluate as regime_evaluate with:
     log:
         f"logs/{REGIME_DIR}/evaluate.log",
     params:
-        config=stage_config("evaluation"),
+        config=stage_config("evaluation", "split"),
         files=stage_files,
 
 

@@ -222,6 +222,8 @@ properties:
                       description: "Share of each group's objects that go to test (stratified); with folds > 1 unused: every object is a test object once."}
       folds: {type: integer, minimum: 1, default: 1,
               description: "1: one train / test split by test_fraction. k > 1: each group's objects dealt into k folds (seeded, stratified as the split); training, evaluate, execute and the closed loop run once per fold, fold f's test objects are fold f's, so every object is scored once by the one model that never saw it."}
+      repeats: {type: integer, minimum: 1, default: 1,
+                description: "R partitions of the same objects: the split (or the k folds) drawn R times, each from its own random stream (the first the split of repeats 1), and training and evaluate run once per fold and partition, R times the training cost, no new simulation; execute and the closed loop use the first partition. The intervals then draw objects and partitions independently, so they cover the training objects' effect on a model (docs/learning.md)."}
   sets:
     type: object
     additionalProperties: false
@@ -269,8 +271,6 @@ properties:
                   description: Bootstrap resamples of the test objects for every interval.}
       confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95,
                    description: Coverage of the intervals.}
-      resample_folds: {type: boolean, default: true,
-                       description: "With split.folds > 1, the intervals resample the folds and then the objects within each drawn fold (two levels: another draw of training and test objects); false: the objects of the pooled out-of-fold test sets only. One fold: the same either way."}
       precision_at: {type: integer, minimum: 1, default: 5,
                      description: "precision@k is reported for k = 1 .. this."}
   regimes:

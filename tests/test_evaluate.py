@@ -157,12 +157,48 @@ def test_folds_that_disagree_widen_the_interval_to_cover_both(rng):
     assert 0.3 < low < high < 0.7
 
 
-def test_differences_give_both_intervals_the_same_with_one_fold():
+def test_comparators_are_fixed_and_the_best_is_chosen_in_each_resample():
+    # Six objects: forest better on some, CNN on others; neither is chosen on the test point.
+    rows = {"ranking": [1, 1, 1, 1, 0, 0] * 2, "cnn": [1, 1, 0, 0, 0, 0] * 2,
+            "forest": [0, 0, 1, 1, 0, 0] * 2}
+    sets = spread_sets(rows)
+    _, differences = summarize(sets, SETTINGS, seed=0)
+    cv = differences[differences["protocol"] == "cross-validated"].set_index("comparator")
+    assert list(cv.index) == ["cnn", "forest", "best baseline"]
+    assert "baseline" not in differences and (cv["interval"].str.contains("objects")).all()
+    assert cv.loc["cnn", "difference"] == pytest.approx(2 / 6)
+    assert cv.loc["best baseline", "difference"] == pytest.approx(2 / 6)  # both 1/3
+    # Chosen in each resample, the best's resamples are never above either single one's.
+    assert cv.loc["best baseline", "high"] <= min(cv.loc["cnn", "high"], cv.loc["forest", "high"])
+    assert cv.loc["best baseline", "low"] <= min(cv.loc["cnn", "low"], cv.loc["forest", "low"])
+
+
+SETTINGS = {"bootstrap": 500, "confidence": 0.95, "precision_at": 1, "margin": 0.05}
+
+
+def spread_sets(values: dict, per_object: int = 2) -> pd.DataFrame:
+    """evaluated_sets with `per_object` sets an object (so enough objects for intervals)."""
+    sets = evaluated_sets(values)
+    index = sets.groupby("method").cumcount()
+    return sets.assign(object=(index // per_object).map("o{}".format),
+                       set=index.map("s{}".format))
+
+
+def test_verdicts_need_their_margin_and_few_objects_get_no_interval():
+    from topgrasp.comparisons import TOO_FEW, objects_needed, paper_excluded, verdict
+
+    assert verdict(0.01, 0.2, 0.05) == "better" and verdict(-0.2, -0.01, 0.05) == "worse"
+    assert verdict(-0.04, 0.03, 0.05) == "equivalent within ±0.05"
+    assert verdict(-0.06, 0.03, 0.05) == "undecided"  # straddles 0, not inside the margin
+    assert verdict(0.01, 0.2, 0.05, objects=4) == TOO_FEW
+    assert paper_excluded(0.43, -0.12, 0.04) == "yes" and paper_excluded(0.02, -0.1, 0.1) == "no"
+    # A ±0.10 interval (SD 0.051) over 40 objects: ±0.05 needs 4 times the objects.
+    assert objects_needed(0.1 / 1.96, 40, 0.05, 0.95) == 160
+    assert np.isnan(objects_needed(0.05, 4, 0.05, 0.95))
     sets = evaluated_sets({"ranking": [1, 1, 1, 0], "cnn": [1, 0, 0, 0], "forest": [1, 1, 0, 0]})
-    _, differences = summarize(sets.assign(fold=0), {"bootstrap": 300, "confidence": 0.95,
-                                                     "precision_at": 1}, seed=0)
-    assert (differences["low"] == differences["low_objects"]).all()
-    assert (differences["high"] == differences["high_objects"]).all()
+    summary, differences = summarize(sets, SETTINGS, seed=0)  # two objects
+    assert summary["low"].isna().all() and (differences["verdict"] == TOO_FEW).all()
+    assert differences["low"].isna().all() and differences["objects_for_0.05"].isna().all()
 
 
 def test_seeds_are_averaged_and_objects_weigh_by_their_sets():
@@ -190,13 +226,15 @@ def evaluated_sets(values: dict) -> pd.DataFrame:
 
 def test_paired_difference_is_the_difference_of_means_without_resampling():
     sets = evaluated_sets({"ranking": [1, 1, 1, 0], "cnn": [1, 0, 0, 0], "forest": [1, 1, 0, 0]})
-    settings = {"bootstrap": 1, "confidence": 0.95, "precision_at": 1}
+    settings = {"bootstrap": 1, "confidence": 0.95, "precision_at": 1, "margin": 0.05}
     summary, differences = summarize(sets, settings, seed=0)
     top1 = summary[summary["metric"] == "top1"].set_index("method")["value"]
     assert top1.to_dict() == {"cnn": 0.25, "forest": 0.5, "ranking": 0.75}
-    assert sorted(differences["protocol"]) == ["cross-validated", "natural"]
-    (row,) = differences[differences["protocol"] == "cross-validated"].itertuples()
-    assert row.baseline == "forest" and row.difference == pytest.approx(0.25)
+    assert set(differences["protocol"]) == {"cross-validated", "natural"}
+    cv = differences[differences["protocol"] == "cross-validated"].set_index("comparator")
+    assert cv.loc["cnn", "difference"] == pytest.approx(0.5)
+    row = cv.loc["forest"]
+    assert cv.loc["best baseline", "difference"] == row.difference == pytest.approx(0.25)
     weights = np.ones((1, 2))  # the sample itself: a paired difference of the means
     objects = np.array(["o0", "o1"])
     ours = intervals.seed_mean(sets[sets["method"] == "ranking"], "top1", objects, weights)
@@ -219,10 +257,10 @@ def test_paired_interval_cancels_what_objects_share():
                    "top1_natural", "predicted_positive_natural", "top_score", "top_y"):
         sets[column] = 0.0
     summary, differences = summarize(sets, {"bootstrap": 2000, "confidence": 0.95,
-                                            "precision_at": 1}, seed=0)
+                                            "precision_at": 1, "margin": 0.05}, seed=0)
     (row,) = differences[differences["protocol"] == "cross-validated"].itertuples()
     assert row.low == pytest.approx(1 / 3) and row.high == pytest.approx(1 / 3)
-    assert row.verdict == "above 0"
+    assert row.verdict == "better" and row.comparator == "forest" and row.objects == 6
     ours = summary[(summary["method"] == "ranking") & (summary["metric"] == "top1")].iloc[0]
     assert ours.high - ours.low > 0.3  # unpaired, the objects' spread shows
 
@@ -244,28 +282,35 @@ def test_kept_scores_give_tau_from_training_rows_only():
 
 
 def test_table5_and_metrics_table_show_intervals_and_the_data_rows():
-    sets = evaluated_sets({"ranking": [1, 1, 1, 0], "cnn": [1, 0, 0, 0], "forest": [1, 1, 0, 0]})
-    summary, differences = summarize(sets, {"bootstrap": 200, "confidence": 0.95,
-                                            "precision_at": 1}, seed=0)
+    values = {"ranking": [1, 1, 1, 0] * 3, "cnn": [1, 0, 0, 0] * 3, "forest": [1, 1, 0, 0] * 3}
+    summary, differences = summarize(spread_sets(values), SETTINGS, seed=0)  # six objects
     stats = pd.DataFrame({"group": ["small"], "split": ["test"], "data_ratio": [0.2],
                           "data_ratio_standoff1": [0.1]})
     frame = table5(summary, differences, stats, standoff=0)
-    assert list(frame.index) == ["data ratio", "Forest", "CNN", "OURS", "OURS − best baseline",
-                                 "always negative", "sets with a positive"]
+    ours_cnn, ours_forest = "OURS − CNN", "OURS − Forest"
+    best = "OURS − best baseline (the better in each resample)"
+    paper = "the paper's OURS − CNN: excluded by the interval?"
+    needed = "test objects for an interval of ±0.03 / ±0.05 (this run's)"
+    assert list(frame.index) == ["data ratio", "Forest", "CNN", "OURS", ours_cnn, ours_forest,
+                                 best, paper, needed, "always negative",
+                                 "sets with a positive"]
     assert frame.loc["OURS", "Small"].startswith("0.75 [")
-    assert frame.loc["OURS − best baseline", "Small"].startswith("+0.25 [")
-    assert frame.loc["OURS − best baseline", "Small"].endswith("vs Forest")
-    assert frame.loc["sets with a positive", "Small"] == "3 of 4"
+    assert frame.loc[ours_cnn, "Small"].startswith("+0.50 [")
+    assert frame.loc[ours_forest, "Small"].startswith("+0.25 [")
+    assert frame.loc[ours_forest, "Small"].endswith(")")  # its verdict
+    assert frame.loc[paper, "Small"] in ("+0.20: yes", "+0.20: no")
+    assert frame.loc[needed, "Small"].endswith("(6)")
+    assert frame.loc["sets with a positive", "Small"] == "9 of 12"
     assert frame.loc["always negative", "Small"].startswith("0.25")
     assert frame.loc["CNN", "Medium"] == "n/a" and frame.loc["data ratio", "Large"] == "n/a"
     assert "| **data ratio** | n/a | 0.20 | n/a | n/a |" in markdown(frame, "t")
-    with_folds = table5(summary.assign(folds=3), differences.assign(low_objects=0.1),
-                        stats, standoff=0)  # with folds, the single split's interval beside
-    beside = with_folds.loc["OURS − best baseline, interval over test objects only", "Small"]
-    assert beside.startswith("+0.25 [+0.10, ") and beside.endswith("vs Forest")
     table = metrics_table(summary, max_k=1).set_index(["group", "method"])
     assert table.loc[("small", "oracle"), "mean p of the pick"] == "1.00 [1.00, 1.00]"
     assert table.loc[("small", "OURS"), "P@1"].startswith("0.75")
+    few = summarize(evaluated_sets({m: v[:4] for m, v in values.items()}), SETTINGS, seed=0)
+    frame = table5(*few, stats, standoff=0)
+    assert frame.loc["OURS", "Small"] == "0.75 (too few objects for an interval)"
+    assert frame.loc[ours_cnn, "Small"] == "+0.50 (too few objects for an interval)"
 
 
 def kept(method, scores, sets, y, objects=None, split="test"):
@@ -305,8 +350,8 @@ def test_natural_threshold_is_the_classifiers_own_cut_and_cv_tau_elsewhere():
 
 
 def decision_auroc(scores, sets, y):
-    settings = {"bootstrap": 200, "confidence": 0.95, "precision_at": 1}
-    rows = kept("ranking", scores, sets, y, objects=[s[0] for s in sets])
+    settings = {"bootstrap": 200, "confidence": 0.95, "precision_at": 1, "margin": 0.05}
+    rows = kept("ranking", scores, sets, y, objects=sets)  # five objects: an interval
     table = score_file_sets(pd.concat([rows.assign(split="train"), rows]), 1)
     summary, _ = summarize(table, settings, seed=0)
     return summary[summary["metric"] == "decision_auroc"].iloc[0]
@@ -346,17 +391,17 @@ def test_protocols_table_shows_both_readings_with_predicted_shares():
     sets = evaluated_sets({"ranking": [1, 1, 1, 0], "cnn": [1, 0, 0, 0], "forest": [1, 1, 0, 0]})
     sets.loc[sets["method"] == "cnn", "top1_natural"] = 0.0
     summary, differences = summarize(sets, {"bootstrap": 200, "confidence": 0.95,
-                                            "precision_at": 1}, seed=0)
+                                            "precision_at": 1, "margin": 0.05}, seed=0)
     frame = protocols_table(summary, differences, standoff=0)
     assert list(frame.index) == [
         "(a) Forest, τ cross-validated", "(a) CNN, τ cross-validated",
-        "(a) OURS, τ cross-validated", "(a) OURS − best baseline",
+        "(a) OURS, τ cross-validated", "(a) OURS − CNN",
         "(b) Forest, natural threshold", "(b) CNN, natural threshold",
-        "(b) OURS, τ cross-validated", "(b) OURS − best baseline",
+        "(b) OURS, τ cross-validated", "(b) OURS − CNN",
         "always negative", "sets with a positive"]
-    assert frame.loc["(b) CNN, natural threshold", "Small"].startswith("0.00 [")
+    assert frame.loc["(b) CNN, natural threshold", "Small"].startswith("0.00 (too few")
     assert frame.loc["(a) CNN, τ cross-validated", "Small"].endswith(", 100% predicted positive")
-    assert frame.loc["(b) OURS − best baseline", "Small"].startswith("+0.25 [")
+    assert frame.loc["(b) OURS − CNN", "Small"].startswith("+0.75 (too few")
 
 
 def test_partitions_are_decoded_and_resampled_beside_the_objects():

@@ -56,8 +56,8 @@ def test_each_regime_gets_its_rows_in_the_table_and_figure(regime_run):
     table = pd.read_csv(results / "regimes.csv")
     assert sorted(table["regime"].unique()) == sorted([BASE_DIR, FLIPPED_DIR])
     assert set(table["group"]) <= set(GROUPS)
-    assert table["ours_minus_cnn_verdict"].isin(["above 0", "below 0", "straddles 0",
-                                                 "n/a"]).all()
+    assert table["ours_minus_cnn_verdict"].isin(["better", "worse", "undecided", "n/a",
+                                                 "equivalent within ±0.05"]).all()
     assert (table.loc[table["regime"] == BASE_DIR, "ours_minus_cnn_move"] == 0).all()
     text = (results / "regimes.md").read_text()
     assert "OURS − CNN" in text and "How the gap moves from the base regime" in text
@@ -163,18 +163,18 @@ def test_the_write_up_names_the_winning_regimes_and_the_moves_from_the_base(conf
     assert regimes.base_regime(config, folders) == BASE_DIR
     assert regimes.base_regime(config, [FLIPPED_DIR]) == ""
     rows = []
-    for regime, cnn, best, verdict in ((BASE_DIR, -0.02, -0.02, "straddles 0"),
-                                       (FLIPPED_DIR, 0.10, 0.05, "above 0")):
+    for regime, cnn, best, verdict in ((BASE_DIR, -0.02, -0.02, "undecided"),
+                                       (FLIPPED_DIR, 0.10, 0.05, "better")):
         rows.append({"regime": regime, "label": regimes.regime_label(regime),
-                     "group": "medium", "best_baseline": "forest",
+                     "group": "medium",
                      "ours_minus_cnn_difference": cnn, "ours_minus_forest_difference": best,
                      "ours_minus_best_difference": best, "ours_minus_best_low": best - 0.03,
                      "ours_minus_best_high": best + 0.03, "ours_minus_best_verdict": verdict})
     table = regimes.add_moves(pd.DataFrame(rows), BASE_DIR)
     assert table["ours_minus_cnn_move"].round(2).tolist() == [0.0, 0.12]
     text = regimes.verdict_text(table, BASE_DIR)
-    assert ("above zero in**: p > 0.9, 70°, flips 20% per grasp, Medium "
-            "(+0.05 [+0.02, +0.08] vs Forest)") in text
-    assert "**Below zero in**: no regime and group; 1 of the 2 straddle zero." in text
+    assert ("better in**: p > 0.9, 70°, flips 20% per grasp, Medium "
+            "(+0.05 [+0.02, +0.08])") in text
+    assert "**Worse in**: no regime and group; of the 2, 1 undecided." in text
     assert "| p > 0.9, 70°, flips 20% per grasp | Medium | +0.12 | +0.07 |" in text
     assert "move" not in regimes.verdict_text(table, "")  # no base: no moves

@@ -165,11 +165,16 @@ def test_smoke_run_writes_table5_metrics_and_figures(smoke_runs):
     assert list(wide.index) == [m.label for m in methods.registry().values()] + [
         "always negative"]
     table = pd.read_csv(results / "table5.csv", index_col=0)
-    assert list(table.index) == ["data ratio", "Forest", "CNN", "OURS", "OURS − best baseline",
-                                 "always negative", "sets with a positive"]
+    assert list(table.index) == [
+        "data ratio", "Forest", "CNN", "OURS", "OURS − CNN", "OURS − Forest",
+        "OURS − best baseline (the better in each resample)",
+        "the paper's OURS − CNN: excluded by the interval?",
+        "test objects for an interval of ±0.03 / ±0.05 (this run's)",
+        "always negative", "sets with a positive"]
     assert list(table.columns) == ["Bottles", "Small", "Medium", "Large"]
     assert table.loc["data ratio"].ne("n/a").all()  # every group has test objects
-    assert table.loc["OURS"].str.fullmatch(r"\d\.\d\d \[\d\.\d\d, \d\.\d\d\]|n/a").all()
+    # One test object a group: the point estimate, no interval.
+    assert table.loc["OURS"].str.fullmatch(r"\d\.\d\d \(too few objects for an interval\)").all()
 
 
 def markdown_rows(text: str) -> list[list[str]]:

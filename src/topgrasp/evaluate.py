@@ -28,7 +28,14 @@ import numpy as np
 import pandas as pd
 
 from topgrasp import intervals, io, methods, tracking
-from topgrasp.methods import BASELINES, OURS
+from topgrasp.comparisons import (
+    DIFFERENCE_COLUMNS,
+    HEADLINE_COMPARATOR,
+    MIN_OBJECTS,
+    comparison_rows,
+    paired_difference,
+    verdict,
+)
 from topgrasp.stage import Input, Output, Stage
 
 # Per-set columns that are averaged into metrics; precision@k columns are added by k.
@@ -188,12 +195,6 @@ def resample_weights(part: pd.DataFrame, objects: np.ndarray, settings: dict, se
     return intervals.repeat_weights(len(objects), repeats, settings["bootstrap"], seed)
 
 
-def interval_method(repeats: int) -> str:
-    """The interval's name, as differences.csv gives it."""
-    return (f"bootstrap over objects and {repeats} partitions" if repeats > 1 else
-            "bootstrap over objects (one partition: the training objects' effect not covered)")
-
-
 def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed: int,
                       statistics: dict | None = None):
     """Per (group, stand-off, method, metric) of per-set rows `test` (columns group, standoff,
@@ -214,7 +215,8 @@ def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed
             for name, measure in measures.items():
                 point, resampled = measure(mine, objects, weights)
                 samples[method, name] = point, resampled
-                low, high = intervals.percentile_interval(resampled, settings["confidence"])
+                low, high = (intervals.percentile_interval(resampled, settings["confidence"])
+                             if len(objects) >= MIN_OBJECTS else (np.nan, np.nan))
                 summary.append({"group": group, "standoff": standoff, "method": method,
                                 "metric": name, "value": point, "low": low, "high": high,
                                 "seeds": mine["seed"].nunique(),
@@ -260,47 +262,21 @@ def decision_auroc(sets: pd.DataFrame, objects: np.ndarray, weights):
 
 def summarize(sets: pd.DataFrame, settings: dict, seed: int):
     """Per (group, stand-off, method, metric) on the test sets: the mean over seeds and its
-    bootstrap interval over test objects, the decision AUROC, and cv_top1 (top-1 of the
-    training sets' out-of-fold scores, its interval over training objects); and per (group,
-    stand-off) and threshold protocol, OURS − best baseline in top-1 with a paired interval
-    (the same resampled objects for every method)."""
+    bootstrap interval over test objects (and partitions), the decision AUROC, and cv_top1
+    (top-1 of the training sets' out-of-fold scores, its interval over training objects); and
+    per (group, stand-off) and threshold protocol, OURS against each comparator in top-1
+    (topgrasp.comparisons)."""
     test = sets[sets["split"] == "test"]
     summary, samples_of = summarize_metrics(test, metric_names(settings["precision_at"]),
                                             settings, seed, {"decision_auroc": decision_auroc})
     cv_top1 = summarize_metrics(sets[sets["split"] == "train"], ["top1"], settings, seed)[0]
     summary = pd.concat([summary, cv_top1.assign(metric="cv_top1")], ignore_index=True)
-    # The same differences over the pooled test objects alone, side by side (with one fold
-    # the same interval).
-    _, objects_only = summarize_metrics(test, list(PROTOCOLS.values()),
-                                        {**settings, "resample_folds": False}, seed)
-    differences = []
-    for (group, standoff), samples in samples_of.items():
-        for protocol, baseline_metric in PROTOCOLS.items():
-            baselines = [b for b in BASELINES
-                         if np.isfinite(samples.get((b, baseline_metric), (np.nan,))[0])]
-            if (OURS, "top1") in samples and baselines:
-                best = max(baselines, key=lambda b: samples[b, baseline_metric][0])
-                difference, low, high = paired_difference(
-                    samples[OURS, "top1"], samples[best, baseline_metric],
-                    settings["confidence"])
-                pooled = objects_only[group, standoff]
-                _, low_objects, high_objects = paired_difference(
-                    pooled[OURS, "top1"], pooled[best, baseline_metric],
-                    settings["confidence"])
-                differences.append({"group": group, "standoff": standoff, "method": OURS,
-                                    "baseline": best, "protocol": protocol,
-                                    "difference": difference, "low": low, "high": high,
-                                    "verdict": verdict(low, high),
-                                    "low_objects": low_objects, "high_objects": high_objects,
-                                    "verdict_objects": verdict(low_objects, high_objects)})
+    repeats = int(test["repeat"].max()) + 1 if "repeat" in test and len(test) else 1
+    objects = test.groupby(["group", "standoff"])["object"].nunique()
+    differences = [row for key, samples in samples_of.items()
+                   for row in comparison_rows(key, samples, objects[key], repeats, PROTOCOLS,
+                                              settings)]
     return summary, pd.DataFrame(differences, columns=DIFFERENCE_COLUMNS)
-
-
-# low, high, verdict: the configured interval (folds then objects, with folds); *_objects:
-# the interval over the pooled test objects alone (the single split's).
-DIFFERENCE_COLUMNS = ["group", "standoff", "method", "baseline", "protocol", "difference",
-                      "low", "high", "verdict", "low_objects", "high_objects",
-                      "verdict_objects"]
 
 
 def paired_table(test: pd.DataFrame, pairs: list[tuple], settings: dict,
@@ -318,29 +294,16 @@ def paired_table(test: pd.DataFrame, pairs: list[tuple], settings: dict,
                     samples[a, metric_a], samples[b, metric_b], settings["confidence"])
                 rows.append({"group": group, "standoff": standoff, "a": a, "metric_a": metric_a,
                              "b": b, "metric_b": metric_b, "difference": difference,
-                             "low": low, "high": high, "verdict": verdict(low, high)})
+                             "low": low, "high": high,
+                             "verdict": verdict(low, high, settings["margin"])})
     return pd.DataFrame(rows)
-
-
-def paired_difference(a: tuple, b: tuple, confidence: float) -> tuple[float, float, float]:
-    """a − b of two (value, resampled) of summarize_metrics over the same resampled objects:
-    (difference, low, high)."""
-    low, high = intervals.percentile_interval(a[1] - b[1], confidence)
-    return a[0] - b[0], low, high
-
-
-def verdict(low: float, high: float) -> str:
-    """Where the interval of OURS − best baseline lies: above zero, below it, or across."""
-    if not (np.isfinite(low) and np.isfinite(high)):
-        return "n/a"
-    return "above 0" if low > 0 else "below 0" if high < 0 else "straddles 0"
 
 
 STAGE = Stage(live=True, files={
     "scores": Input("kept scores of each job", many=True),
     "sets": Output("per-set table (Parquet)"),
     "summary": Output("metrics with intervals (CSV)", artifact=True),
-    "differences": Output("OURS − best baseline (CSV)", artifact=True),
+    "differences": Output("OURS − each comparator (CSV)", artifact=True),
 })
 
 
@@ -351,7 +314,9 @@ def summary_metrics(summary: pd.DataFrame, differences: pd.DataFrame) -> dict:
     for row in summary[summary["metric"] == "top1"].itertuples():
         key = f"top1/{row.method}/{row.group}" + ("/standoff1" if row.standoff else "")
         metrics.update({key: row.value, f"{key}/low": row.low, f"{key}/high": row.high})
-    for row in differences[differences["protocol"] == HEADLINE].itertuples():
+    headline = (differences["protocol"] == HEADLINE) & (
+        differences["comparator"] == HEADLINE_COMPARATOR)
+    for row in differences[headline].itertuples():
         key = f"top1_difference/{row.group}" + ("/standoff1" if row.standoff else "")
         metrics.update({key: row.difference, f"{key}/low": row.low, f"{key}/high": row.high})
     return metrics

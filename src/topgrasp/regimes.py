@@ -2,8 +2,9 @@
 
 Each regime (a row of regimes.table, its folder results/regimes/threshold~.../...) was
 trained and evaluated like the main run. Per regime and group, on the test sets: OURS − CNN
-and OURS − forest in top-1, each paired (the same resampled objects, and folds, for both
-methods: topgrasp.evaluate.paired_table), OURS − best baseline as evaluate chose it, and
+and OURS − forest in top-1, each paired (the same resampled objects, and partitions, for both
+methods: topgrasp.evaluate.paired_table), OURS − best baseline (the better baseline of each
+resample, as evaluate gives it), each with its verdict at evaluation.margin, and
 each method's precision@1 and decision AUROC with their intervals. Written as
 results/regimes.csv (one row per regime and group), .md and .png."""
 
@@ -92,7 +93,8 @@ def regime_rows(regime: str, sets: pd.DataFrame, summary: pd.DataFrame,
     """The table's rows of one regime, one per group."""
     test = sets[(sets["split"] == "test") & (sets["standoff"] == 0)]
     paired = paired_table(test, list(PAIRS.values()), settings, seed)
-    best = differences[(differences["protocol"] == HEADLINE) & (differences["standoff"] == 0)]
+    best = differences[(differences["protocol"] == HEADLINE) & (differences["standoff"] == 0)
+                       & (differences["comparator"] == "best baseline")]
     rows = []
     for group in [g for g in GROUPS if g in set(test["group"])]:
         row = {"regime": regime, "label": regime_label(regime), "group": group}
@@ -102,7 +104,6 @@ def regime_rows(regime: str, sets: pd.DataFrame, summary: pd.DataFrame,
             for key in ("difference", "low", "high", "verdict"):
                 row[f"ours_minus_{baseline}_{key}"] = mine[key].iloc[0] if len(mine) else np.nan
         chosen = best[best["group"] == group]
-        row["best_baseline"] = chosen["baseline"].iloc[0] if len(chosen) else ""
         for key in ("difference", "low", "high", "verdict"):
             row[f"ours_minus_best_{key}"] = chosen[key].iloc[0] if len(chosen) else np.nan
         mine = summary[(summary["group"] == group) & (summary["standoff"] == 0)]
@@ -125,7 +126,6 @@ def markdown_table(table: pd.DataFrame) -> str:
             value, low, high, verdict = (getattr(r, f"ours_minus_{name}_{k}")
                                          for k in ("difference", "low", "high", "verdict"))
             cells.append(f"{number(value, low, high, '+')} ({verdict})")
-        cells[2] += f" vs {label(r.best_baseline)}" if r.best_baseline else ""
         lines.append(f"| {r.label} | {r.group.capitalize()} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -142,19 +142,20 @@ def add_moves(table: pd.DataFrame, base: str) -> pd.DataFrame:
 
 
 def verdict_text(table: pd.DataFrame, base: str) -> str:
-    """Where OURS − best baseline lies above (and below) zero, and how OURS − CNN and
-    OURS − best baseline move from the base regime, regime by regime."""
+    """Where OURS − best baseline is better (and worse), and how OURS − CNN and OURS − best
+    baseline move from the base regime, regime by regime."""
     def cells(rows):
         found = [f"{r.label}, {r.group.capitalize()} ("
                  + number(r.ours_minus_best_difference, r.ours_minus_best_low,
-                          r.ours_minus_best_high, "+")
-                 + f" vs {label(r.best_baseline)})" for r in rows.itertuples()]
+                          r.ours_minus_best_high, "+") + ")" for r in rows.itertuples()]
         return "; ".join(found) or "no regime and group"
 
     verdict = table["ours_minus_best_verdict"]
-    lines = [f"**OURS − best baseline lies above zero in**: {cells(table[verdict == 'above 0'])}.",
-             "", f"**Below zero in**: {cells(table[verdict == 'below 0'])}; "
-             f"{(verdict == 'straddles 0').sum()} of the {len(table)} straddle zero.", ""]
+    counts = verdict.value_counts()
+    others = ", ".join(f"{counts[v]} {v}" for v in counts.index if v not in ("better", "worse"))
+    lines = [f"**OURS − best baseline is better in**: {cells(table[verdict == 'better'])}.",
+             "", f"**Worse in**: {cells(table[verdict == 'worse'])}; of the {len(table)}, "
+             f"{others or 'no other'}.", ""]
     if base:
         lines += [f"**How the gap moves from the base regime** ({regime_label(base)}; "
                   "point estimates, each difference's interval in the table above):", "",

@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 
 from topgrasp import methods
+from topgrasp.comparisons import HEADLINE_COMPARATOR, MIN_OBJECTS, TOO_FEW
 from topgrasp.evaluate import HEADLINE, PROTOCOLS, natural_threshold, summarize_metrics
 from topgrasp.methods import BASELINES, OURS
 from topgrasp.sources import GROUPS
@@ -48,8 +49,13 @@ def lookup(summary: pd.DataFrame) -> dict:
 
 
 def cell(found: dict, key: tuple) -> str:
+    """value [interval]; the value alone and TOO_FEW below MIN_OBJECTS test objects."""
     row = found.get(key)
-    return "n/a" if row is None else number(row.value, row.low, row.high)
+    if row is None:
+        return "n/a"
+    if row.objects < MIN_OBJECTS and np.isfinite(row.value):
+        return f"{row.value:.2f} ({TOO_FEW})"
+    return number(row.value, row.low, row.high)
 
 
 def data_metric(found: dict, group: str, standoff: int, metric: str):
@@ -87,32 +93,65 @@ def test_statistics(stats: pd.DataFrame) -> pd.DataFrame:
                          "data_ratio_standoff1": sums["positives_standoff1"] / sums["hypotheses"]})
 
 
+# OURS against each comparator (topgrasp.comparisons), Table 5's rows in this order: OURS −
+# CNN, the paper's comparison, first.
+COMPARISON_LABELS = {"cnn": f"{ROWS[OURS]} − {ROWS['cnn']}",
+                     "forest": f"{ROWS[OURS]} − {ROWS['forest']}",
+                     "best baseline": f"{ROWS[OURS]} − best baseline (the better in each resample)"}
+
+
 def table5(summary, differences, stats, standoff: int) -> pd.DataFrame:
-    """The table as strings: rows data ratio, methods, difference, data rows; columns groups."""
+    """The table as strings: rows data ratio, methods, OURS − each comparator with its
+    verdict, the paper's OURS − CNN and whether the interval excludes it, the test objects a
+    ±0.03 / ±0.05 interval needs, the data rows; columns groups."""
     found = lookup(summary)
     test = test_statistics(stats)
     ratio_column = "data_ratio" if standoff == 0 else "data_ratio_standoff1"
     table = {"data ratio": {g: number(test[ratio_column].get(g, np.nan)) for g in GROUPS}}
     for method, row in ROWS.items():
         table[row] = {g: cell(found, (g, standoff, method, "top1")) for g in GROUPS}
-    table[f"{ROWS[OURS]} − best baseline"] = difference_row(differences, standoff, HEADLINE)
-    if (summary["folds"] > 1).any():  # with folds, beside it the single split's interval
-        table[f"{ROWS[OURS]} − best baseline, interval over test objects only"] = \
-            difference_row(differences, standoff, HEADLINE, "_objects")
+    for comparator, text in COMPARISON_LABELS.items():
+        table[text] = difference_row(differences, standoff, HEADLINE, comparator)
+    headline = chosen(differences, standoff, HEADLINE, HEADLINE_COMPARATOR)
+    table[f"the paper's {COMPARISON_LABELS['cnn']}: excluded by the interval?"] = {
+        g: f"{r['paper']:+.2f}: {r['paper_excluded']}" if np.isfinite(r["paper"]) else "n/a"
+        for g, r in headline.items()}
+    table["test objects for an interval of ±0.03 / ±0.05 (this run's)"] = {
+        g: (f"{needed(r['objects_for_0.03'])} / {needed(r['objects_for_0.05'])} "
+            f"({r['objects']:.0f})") for g, r in headline.items()}
     return with_data_rows(table, found, standoff)
 
 
+def needed(count: float) -> str:
+    return f"{count:.0f}" if np.isfinite(count) else "n/a"
+
+
+def chosen(differences: pd.DataFrame, standoff: int, protocol: str, comparator: str) -> dict:
+    """Group -> differences.csv's row of OURS − comparator (every group, "n/a" rows where
+    a group has none)."""
+    rows = {g: {"difference": np.nan, "low": np.nan, "high": np.nan, "verdict": "n/a",
+                "paper": np.nan, "paper_excluded": "n/a", "objects": 0,
+                "objects_for_0.03": np.nan, "objects_for_0.05": np.nan} for g in GROUPS}
+    mine = differences[(differences["standoff"] == standoff)
+                       & (differences["protocol"] == protocol)
+                       & (differences["comparator"] == comparator)]
+    rows.update({r["group"]: r for r in mine.to_dict("records")})
+    return rows
+
+
 def difference_row(differences: pd.DataFrame, standoff: int, protocol: str,
-                   interval: str = "") -> dict:
-    """OURS − best baseline [paired interval] vs which baseline, per group; `interval`
-    "_objects": the interval over the pooled test objects alone (evaluate's low_objects)."""
-    row = {g: "n/a" for g in GROUPS}
-    chosen = differences[(differences["standoff"] == standoff)
-                         & (differences["protocol"] == protocol)]
-    for r in chosen.to_dict("records"):
-        low, high = r["low" + interval], r["high" + interval]
-        row[r["group"]] = f"{number(r['difference'], low, high, '+')} vs {label(r['baseline'])}"
-    return row
+                   comparator: str) -> dict:
+    """OURS − comparator [paired interval] (its verdict), per group."""
+    return {g: difference_cell(r) for g, r in chosen(differences, standoff, protocol,
+                                                     comparator).items()}
+
+
+def difference_cell(r: dict) -> str:
+    if not np.isfinite(r["difference"]):
+        return "n/a"
+    if r["verdict"] == TOO_FEW:
+        return f"{r['difference']:+.2f} ({TOO_FEW})"
+    return f"{number(r['difference'], r['low'], r['high'], '+')} ({r['verdict']})"
 
 
 def with_data_rows(table: dict, found: dict, standoff: int) -> pd.DataFrame:
@@ -130,7 +169,7 @@ def protocols_table(summary, differences, standoff: int) -> pd.DataFrame:
     """Table 5 under both readings of the paper's threshold protocol: (a) τ by
     cross-validation for every method (the headline), (b) each baseline at its natural
     threshold and OURS at its cross-validated τ. Each cell: top-1 [interval] and the share
-    of test sets predicted positive; then OURS − best baseline per protocol."""
+    of test sets predicted positive; then OURS − CNN per protocol."""
     found = lookup(summary)
     table = {}
     for letter, (protocol, metric) in zip("ab", PROTOCOLS.items(), strict=True):
@@ -140,8 +179,8 @@ def protocols_table(summary, differences, standoff: int) -> pd.DataFrame:
             how = "natural threshold" if natural else "τ cross-validated"
             table[f"({letter}) {row}, {how}"] = {
                 g: predicted_cell(found, (g, standoff, method), metric, share) for g in GROUPS}
-        table[f"({letter}) {ROWS[OURS]} − best baseline"] = difference_row(
-            differences, standoff, protocol)
+        table[f"({letter}) {COMPARISON_LABELS['cnn']}"] = difference_row(
+            differences, standoff, protocol, "cnn")
     return with_data_rows(table, found, standoff)
 
 

@@ -271,6 +271,8 @@ properties:
                   description: Bootstrap resamples of the test objects for every interval.}
       confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95,
                    description: Coverage of the intervals.}
+      margin: {type: number, exclusiveMinimum: 0, default: 0.05,
+               description: "The verdict on OURS − a comparator: better or worse where its interval excludes 0, equivalent within ±margin only where the whole interval lies inside ±margin, else undecided."}
       precision_at: {type: integer, minimum: 1, default: 5,
                      description: "precision@k is reported for k = 1 .. this."}
   regimes:

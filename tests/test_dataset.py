@@ -103,3 +103,17 @@ def test_repeats_are_new_partitions_of_the_same_objects_the_first_as_without(fol
     for job in range(3 * folds):  # job j: fold j % folds of partition j // folds
         train, test = fold_parts(job, folds)
         assert sorted([*train, test]) == sorted(part_names(folds, job // folds))
+
+
+@pytest.mark.parametrize("folds", [1, 3])
+def test_a_groups_split_depends_on_its_own_objects_alone(folds):
+    """As under another label threshold, where two Large objects gain a positive: every other
+    group keeps its split byte for byte (each group its own stream)."""
+    table = objects({"bottles": (6, 4), "small": (7, 2), "medium": (3, 3), "large": (2, 6)})
+    base = split_objects(table, 0.3, seed=0, folds=folds, repeats=2)
+    moved = table.copy()
+    moved.loc[moved["object"].isin(["large_n0", "large_n1"]), "has_positive"] = True
+    regime = split_objects(moved, 0.3, seed=0, folds=folds, repeats=2)
+    others = base["group"] != "large"
+    assert regime[others].equals(base[others])
+    assert split_objects(table, 0.3, seed=0, folds=folds, repeats=2).equals(base)

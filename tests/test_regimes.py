@@ -99,7 +99,8 @@ def test_the_regimes_runs_are_tagged_in_mlflow(regime_run):
 def test_a_threshold_regime_reruns_from_binarize_never_the_simulation(regime_run):
     assert regime_jobs(regime_run, BASE, FLIPPED) == Counter()
     jobs = regime_jobs(regime_run, BASE, FLIPPED, "0.7\t70\t0.0\ttemplate\n")
-    assert jobs == Counter({"regime_binarize": 1, "regime_split": 1, "regime_sets": 1,
+    # The main run's split: a regime keeps its folds (no regime_split).
+    assert jobs == Counter({"regime_binarize": 1, "regime_sets": 1,
                             "regime_train": METHODS * len(GROUPS), "regime_evaluate": 1,
                             "regimes_report": 1, "regimes": 1})
 

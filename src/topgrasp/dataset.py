@@ -1,10 +1,11 @@
 """Labels, hypothesis sets and the train/test split: from per-object files to training input.
 
 - binarize: y = +1 where p > threshold (paper: 0.9), else −1 (NaN p, no valid trial, is −1);
-- split: objects, never views, go to train or test within each group, seeded and stratified
-  by whether the object has any positive grasp (at the simulated stand-offs, the trained
-  ones); or, with `split.folds` = k > 1, into k folds
-  (every object a test object of exactly one fold, the others its training objects);
+- split: objects, never views, go to train or test within each group, seeded (each group its
+  own stream) and stratified by whether the object has any positive grasp (at the simulated
+  stand-offs, the trained ones); or, with `split.folds` = k > 1, into k folds (every object a
+  test object of exactly one fold, the others its training objects); with `split.repeats`,
+  R such partitions;
 - sets: a hypothesis set is the templates of one view of one object whose normal-to-view
   angle is at most `max_angle_deg`; each hypothesis carries the labels (y) and robustness
   (p) of its two stand-off grasps. Index kinds per set and stand-off (paper Sec. IV): I+ only
@@ -59,40 +60,48 @@ def split_objects(objects: pd.DataFrame, test_fraction: float, seed: int,
                   folds: int = 1, repeats: int = 1) -> pd.DataFrame:
     """Assign each object (columns object, group, has_positive) to train or test, or with
     `folds` > 1 to one of the folds (fold_objects); with `repeats` R > 1, R times, each
-    partition its own draw (split_stream), its rows after the first's under its own names
-    (part_names).
+    partition under its own names (part_names). Each group and partition is its own draw
+    (split_stream): a group's split depends on its own objects alone.
 
     Within each (group, has_positive) stratum a seeded permutation sends round(fraction · n)
     objects to test; a group with at least two objects always keeps one in each split."""
-    return pd.concat([one_split(objects, test_fraction, split_stream(seed, repeat), folds,
-                                part_names(folds, repeat)) for repeat in range(repeats)],
-                     ignore_index=True)
-
-
-def split_stream(seed: int, repeat: int) -> np.random.Generator:
-    """The draw of partition `repeat`: the first is the config seed's own stream (the split
-    as it was before split.repeats), each later one [seed, SPLIT_STREAM, repeat]."""
-    return np.random.default_rng(seed if repeat == 0 else [seed, SPLIT_STREAM, repeat])
-
-
-def one_split(objects: pd.DataFrame, test_fraction: float, rng, folds: int,
-              names: list[str]) -> pd.DataFrame:
-    if folds > 1:
-        return fold_objects(objects, folds, rng, names)
     table = objects.sort_values("object").reset_index(drop=True)
+    partitions = []
+    for repeat in range(repeats):
+        names = part_names(folds, repeat)
+        # An object of no group stays out of every test split (as a training object).
+        ungrouped = table[~table["group"].isin(GROUPS)].assign(split=names[0] if folds == 1
+                                                               else "")
+        partitions.append(pd.concat(
+            [ungrouped[["object", "group", "split"]],
+             *(one_split(table[table["group"] == group], test_fraction,
+                         split_stream(seed, group, repeat), folds, names) for group in GROUPS)]
+        ).sort_values("object", kind="stable"))
+    return pd.concat(partitions, ignore_index=True)
+
+
+def split_stream(seed: int, group: str, repeat: int) -> np.random.Generator:
+    """The draw of a group's partition `repeat`: [seed, SPLIT_STREAM, group's index in
+    GROUPS, repeat] (topgrasp.streams)."""
+    return np.random.default_rng([seed, SPLIT_STREAM, GROUPS.index(group), repeat])
+
+
+def one_split(group: pd.DataFrame, test_fraction: float, rng, folds: int,
+              names: list[str]) -> pd.DataFrame:
+    """One group's objects (sorted) to train / test or to its folds, drawn from `rng`."""
+    table = group.reset_index(drop=True)
+    if folds > 1:
+        return fold_objects(table, folds, rng, names)
     train, test = names
     table["split"] = train
-    for group in GROUPS:
-        in_group = table.index[table["group"] == group]
-        for positive in (True, False):
-            stratum = in_group[table.loc[in_group, "has_positive"] == positive]
-            order = rng.permutation(len(stratum))
-            n_test = int(round(test_fraction * len(stratum)))
-            table.loc[stratum[order[:n_test]], "split"] = test
-        splits = table.loc[in_group, "split"]
-        if len(in_group) >= 2 and splits.nunique() == 1:  # tiny group: force one each way
-            table.loc[in_group[rng.integers(len(in_group))],
-                      "split"] = test if splits.iloc[0] == train else train
+    for positive in (True, False):
+        stratum = table.index[table["has_positive"] == positive]
+        order = rng.permutation(len(stratum))
+        n_test = int(round(test_fraction * len(stratum)))
+        table.loc[stratum[order[:n_test]], "split"] = test
+    if len(table) >= 2 and table["split"].nunique() == 1:  # tiny group: force one each way
+        table.loc[rng.integers(len(table)), "split"] = test if table["split"].iloc[0] == train \
+            else train
     return table[["object", "group", "split"]]
 
 
@@ -114,22 +123,20 @@ def flipped_rows(rows: pd.DataFrame, rate: float, unit: str, seed: int) -> np.nd
     return keys.merge(chosen, how="left", on=list(keys.columns))["flip"].to_numpy(bool)
 
 
-def fold_objects(objects: pd.DataFrame, folds: int, rng, names: list[str]) -> pd.DataFrame:
-    """Deal each group's objects into `folds` folds (split `names`): a permutation (of `rng`)
-    of each (group, has_positive) stratum, dealt round-robin on from where the previous
-    stratum stopped, so a group's folds differ by at most one object and its objects with and
-    without a positive spread evenly. A group with fewer objects than folds leaves folds
-    without test objects."""
-    table = objects.sort_values("object").reset_index(drop=True)
+def fold_objects(group: pd.DataFrame, folds: int, rng, names: list[str]) -> pd.DataFrame:
+    """Deal one group's objects (sorted, index 0..n−1) into `folds` folds (split `names`): a
+    permutation (of `rng`) of each has_positive stratum, dealt round-robin on from where the
+    previous stratum stopped, so the folds differ by at most one object and the objects with
+    and without a positive spread evenly. Fewer objects than folds leave folds without test
+    objects."""
+    table = group.copy()
     table["split"] = ""
-    for group in GROUPS:
-        in_group = table.index[table["group"] == group]
-        dealt = 0
-        for positive in (True, False):
-            stratum = in_group[table.loc[in_group, "has_positive"] == positive]
-            for i in rng.permutation(len(stratum)):
-                table.loc[stratum[i], "split"] = names[dealt % folds]
-                dealt += 1
+    dealt = 0
+    for positive in (True, False):
+        stratum = table.index[table["has_positive"] == positive]
+        for i in rng.permutation(len(stratum)):
+            table.loc[stratum[i], "split"] = names[dealt % folds]
+            dealt += 1
     return table[["object", "group", "split"]]
 
 

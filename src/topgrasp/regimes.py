@@ -117,7 +117,8 @@ def regime_rows(regime: str, sets: pd.DataFrame, summary: pd.DataFrame,
 
 def markdown_table(table: pd.DataFrame) -> str:
     """The differences with their intervals and verdicts, per group and regime."""
-    lines = ["**OURS − each baseline, top-1 on test objects [95% interval]**", "",
+    lines = ["**OURS − each baseline, top-1 on test objects [95% interval] (verdict)**; every "
+             "regime on the main run's folds (results/dataset/split.csv)", "",
              "| regime | group | OURS − CNN | OURS − Forest | OURS − best baseline |",
              "|---|---|---|---|---|"]
     for r in table.itertuples():

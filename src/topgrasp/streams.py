@@ -20,8 +20,9 @@ their draws never repeat the labels' numbers and each is reproducible on its own
                                                 label is flipped (training.label_flips; per
                                                 grasp, without the view)
 
-Not per object: [config seed, SPLIT_STREAM, repeat] deals the objects of split.repeats' later
-partitions (the first is the config seed's own stream, topgrasp.dataset.split_stream).
+Not per object: [config seed, SPLIT_STREAM, group index, repeat] deals a group's objects to
+train / test or to its folds in partition `repeat` (split.repeats; topgrasp.dataset), so a
+group's split depends on its own objects alone.
 
 A new draw takes a new id here: reusing one would correlate two draws that should not be."""
 

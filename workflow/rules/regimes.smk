@@ -1,9 +1,10 @@
 # The regime study (docs/regimes.md; not part of `all`): `snakemake -j2 regimes` trains and
 # evaluates each row of regimes.table on the run's own data. A regime's folders nest by what
-# its settings change, so regimes share every file they do not change: the labels and split
-# by threshold, the sets by threshold and view angle, training onward by all four; where a
-# level's settings are the config's own, the main run's files (results/dataset, the main
-# training) are used, never copied. Nothing upstream of binarize (the simulation) is redone.
+# its settings change, so regimes share every file they do not change: the labels by
+# threshold, the sets by threshold and view angle, training onward by all four (the split is
+# always the main run's, so a regime's folds are the main run's); where a level's settings
+# are the config's own, the main run's files (results/dataset, the main training) are used,
+# never copied. Nothing upstream of binarize (the simulation) is redone.
 use rule binarize as regime_binarize with:
     output:
         out=f"results/{LABELS_DIR}/dataset/labels.parquet",
@@ -15,25 +16,13 @@ use rule binarize as regime_binarize with:
         objects=list(OBJECTS.index),
 
 
-use rule split as regime_split with:
-    input:
-        catalog="results/catalog.csv",
-        labels=f"results/{LABELS_DIR}/dataset/labels.parquet",
-    output:
-        out=f"results/{LABELS_DIR}/dataset/split.csv",
-    log:
-        f"logs/{LABELS_DIR}/split.log",
-    params:
-        config=regime_stage_config("split"),
-        files=stage_files,
-
-
 use rule sets as regime_sets with:
     input:
         index=expand("results/templates/{object}.parquet", object=OBJECTS.index),
         templates=expand("results/templates/{object}.npz", object=OBJECTS.index),
         labels=regime_file(LABELS_DIR, "dataset/labels.parquet"),
-        split=regime_file(LABELS_DIR, "dataset/split.csv"),
+        # Every regime keeps the main run's folds: a threshold's move is the threshold's alone.
+        split="results/dataset/split.csv",
     output:
         arrays=[f"results/{SETS_DIR}/dataset/{group}_{part}.npy" for group, part in DATASET_PARTS],
         indexes=[

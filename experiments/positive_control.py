@@ -10,8 +10,9 @@ in two scenarios:
 - trials: labels from 5 trials of a visible quality q, all of which must succeed, as ours
   (Sec. IV: no gain expected).
 Every method goes through the real training job (`topgrasp.train.train_and_score`: τ by
-cross-validation on the training objects, then the final model) with the default config's
-training settings unless told otherwise, and is evaluated as the pipeline does
+cross-validation on the training objects, then the final model) with the schema's
+training settings (1,500 steps a model; config/config.yaml trains `epochs: 10` instead)
+unless told otherwise, and is evaluated as the pipeline does
 (`topgrasp.evaluate`). Prints per scenario each method's top-1, top-1 at its natural
 threshold, precision@1 and decision AUROC, and the paired differences OURS − CNN and
 OURS − forest (bootstrap over test objects, mean over seeds), under both threshold protocols.

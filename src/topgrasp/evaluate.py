@@ -10,8 +10,10 @@ Beside top-1, per test set: top-1 on the sets that hold a positive, the robustne
 top-ranked grasp (with the set's best p, an oracle, and its mean p, a random pick), and
 precision@k (the share of positives among the k top-ranked). Each metric is a mean over sets,
 averaged over seeds, with a bootstrap interval over test objects (topgrasp.intervals); with
-folds (split.folds), over the pooled out-of-fold test sets (every object once per seed), the
-interval resampling the folds and then their objects (evaluation.resample_folds).
+folds (split.folds), over the pooled out-of-fold test sets (every object once per seed);
+with partitions (split.repeats), the mean over partitions, the interval drawing objects and
+partitions independently (the interval that held its coverage, topgrasp.calibration). OURS
+against its comparators: topgrasp.comparisons.
 
 The decision diagnostics take the τ decision apart from the pick: the share of sets predicted
 positive; top-1 at the τ best on the test sets themselves (an upper bound, not a result);

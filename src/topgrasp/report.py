@@ -1,11 +1,12 @@
 """Table 5, the metrics table and the figures, from the numbers of the evaluate stage.
 
 Table 5 (one per trained stand-off): rows data ratio (positives / hypotheses of the test
-objects), Forest, CNN, OURS (the ranking CNN), OURS − best baseline, always negative and sets
-with a positive; columns Bottles, Small, Medium, Large. A method's cell is its top-1 on the
+objects), Forest, CNN, OURS (the ranking CNN), OURS − CNN, − Forest and − best baseline
+with their verdicts, the paper's OURS − CNN and whether the interval excludes it, the test
+objects a ±0.03 / ±0.05 interval needs, always negative and sets with a positive
+(tables.table5); columns Bottles, Small, Medium, Large. A method's cell is its top-1 on the
 test objects, the mean over the configured seeds, with its bootstrap interval over test
-objects; the difference row pairs OURS with the baseline of higher top-1 on the same
-resampled objects. n/a: a group without test objects or without a positive in training.
+objects. n/a: a group without test objects or without a positive in training.
 The metrics table adds what a robot cares about and the decision diagnostics; the protocols
 table shows Table 5 under both readings of the paper's threshold protocol (docs/learning.md).
 Fig. 6: the minimum and maximum per-hypothesis update count over the iterations of ranking

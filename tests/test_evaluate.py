@@ -420,3 +420,19 @@ def test_partitions_are_decoded_and_resampled_beside_the_objects():
     # A resample draws partition 0 twice (0.5 on the objects drawn), once each, or 1 twice.
     assert set(np.round(resampled, 6)) <= {0.0, 0.25, 0.5, 1.0}
     assert resampled.std() > 0 and (resampled[weights[1][:, 1] == 2] == 0).all()
+
+
+def test_partitions_name_their_interval_and_average_into_the_metric():
+    from topgrasp.evaluate import with_partitions
+
+    values = {"ranking": [1, 1, 1, 0] * 3, "cnn": [1, 0, 0, 0] * 3, "forest": [1, 1, 0, 0] * 3}
+    first = spread_sets(values).assign(fold=0)
+    second = first.assign(fold=1, top1=1.0)  # partition 1: every method right everywhere
+    sets = with_partitions(pd.concat([first, second], ignore_index=True), folds=1)
+    summary, differences = summarize(sets, SETTINGS, seed=0)
+    top1 = summary[summary["metric"] == "top1"].set_index("method")
+    assert top1.loc["ranking", "value"] == pytest.approx((0.75 + 1) / 2)
+    assert (top1["repeats"] == 2).all()
+    assert (differences["interval"] == "bootstrap over objects and 2 partitions").all()
+    cnn = differences.set_index(["protocol", "comparator"]).loc[("cross-validated", "cnn")]
+    assert cnn.difference == pytest.approx(0.25) and cnn.low < 0.25 < cnn.high

@@ -122,8 +122,10 @@ def test_smoke_run_logs_exactly_one_child_run_per_job(smoke_runs):
     assert "success_rate/random" in by_name["closed_loop/small/0/0/0"].data.metrics
     assert "executed/ranking/small/standoff0" in parents[0].data.metrics
     evaluate = by_name["evaluate"].data.metrics
-    assert {"top1/ranking/small/standoff0", "top1/ranking/small/standoff0/low",
-            "precision_at_5/forest/large/standoff0/high"} <= set(evaluate)
+    assert {"top1/ranking/small/standoff0", "precision_at_5/forest/large/standoff0"} <= set(
+        evaluate)
+    # One test object a group: no interval, so no low / high (NaN is not logged).
+    assert not [key for key in evaluate if key.endswith(("/low", "/high"))]
     train = by_name["train/ranking/small/0/0/0"].data
     assert {"tau", "cv_top1"} <= set(train.metrics) and "seed" not in train.metrics
     assert train.params["seed"] == "0" and train.params["standoff"] == "0"
@@ -131,7 +133,7 @@ def test_smoke_run_logs_exactly_one_child_run_per_job(smoke_runs):
     headline = parents[0].data.metrics
     for group in ("bottles", "small", "medium", "large"):
         for method in ("forest", "cnn", "ranking"):
-            assert {f"top1/{method}/{group}", f"top1/{method}/{group}/low"} <= set(headline)
+            assert f"top1/{method}/{group}" in headline  # without an interval here
     assert headline["top1/ranking/small"] == pytest.approx(evaluate["top1/ranking/small/standoff0"])
 
 
@@ -306,7 +308,9 @@ def test_decision_diagnostics_come_from_the_kept_scores_alone(smoke_runs):
     values = summary.pivot_table(index=["group", "standoff", "method"], columns="metric",
                                  values="value")
     assert (values["top1_best_tau"] >= values["top1"] - 1e-9).all()  # an upper bound
-    assert values["decision_auroc"].dropna().between(0, 1).all()
+    # NaN where a group's test sets lack a class (pivot_table then drops the column).
+    auroc = summary.loc[summary["metric"] == "decision_auroc", "value"]
+    assert len(auroc) and auroc.dropna().between(0, 1).all()
     assert values["predicted_positive"].between(0, 1).all()
     assert values["cv_top1"].notna().any()
     natural = values.xs("ranking", level="method")  # no natural threshold: its own τ

@@ -34,10 +34,9 @@ def comparison_rows(key: tuple, samples: dict, objects: int, repeats: int, proto
                     settings: dict):
     """differences.csv's rows of one (group, stand-off) of evaluate's samples (method,
     metric) -> (value, resampled): per protocol (name -> the comparators' metric) and
-    comparator, OURS −
-    comparator with its paired interval, its verdict at evaluation.margin, whether the
-    interval excludes the paper's own difference, and the test objects a ±0.03 and ±0.05
-    interval would need (objects_needed)."""
+    comparator, OURS − comparator with its paired interval, its verdict at
+    evaluation.margin, whether the interval excludes the paper's own difference, and the test
+    objects a ±0.03 and ±0.05 interval would need (objects_needed)."""
     group, standoff = key
     rows = []
     for protocol, metric in protocols.items():
@@ -86,7 +85,8 @@ def paper_excluded(paper: float, low: float, high: float) -> str:
 def objects_needed(spread: float, objects: int, half_width: float, confidence: float) -> float:
     """The test objects an interval of ±`half_width` needs, from this run's: the resampled
     difference's SD `spread` over `objects` objects scales as 1 / √objects (NaN without an
-    interval)."""
+    interval). With partitions the spread holds their part too, which more objects do not
+    shrink (more partitions do): then the count is a lower bound."""
     if objects < MIN_OBJECTS or not np.isfinite(spread) or spread == 0:
         return float("nan")
     z = stats.norm.ppf(0.5 + confidence / 2)

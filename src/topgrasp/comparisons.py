@@ -27,7 +27,8 @@ def paper_difference(comparator: str, group: str) -> float:
     """The paper's OURS − comparator in `group` (the better of its baselines for "best")."""
     if group not in PAPER_TOP1[OURS]:
         return float("nan")
-    return PAPER_TOP1[OURS][group] - max(PAPER_TOP1[b][group] for b in COMPARATORS[comparator])
+    return round(PAPER_TOP1[OURS][group]
+                 - max(PAPER_TOP1[b][group] for b in COMPARATORS[comparator]), 2)
 
 
 def comparison_rows(key: tuple, samples: dict, objects: int, repeats: int, protocols: dict,

@@ -108,9 +108,11 @@ DISK = {"meshes": "preprocess", "views": "render", "grasps": "grasps",
 
 
 def training_jobs(config: dict) -> list:
-    """(method, group) of each training job of `config` (stand-offs x folds x seeds of each)."""
-    training = config["training"]
-    repeats = len(training["standoffs"]) * config["split"]["folds"] * len(training["seeds"])
+    """(method, group) of each training job of `config` (stand-offs x folds x partitions x
+    seeds of each)."""
+    training, split = config["training"], config["split"]
+    repeats = (len(training["standoffs"]) * split["folds"] * split["repeats"]
+               * len(training["seeds"]))
     return [(method, group) for method in methods.configured(training) for group in GROUPS
             for _ in range(repeats)]
 

@@ -101,7 +101,9 @@ def test_each_trained_model_is_logged_in_its_training_run(user_run):
         cell = summary[(summary["metric"] == "top1") & (summary["method"] == "ranking")
                        & (summary["group"] == group) & (summary["standoff"] == int(standoff))]
         assert version.tags["top1"] == f"{cell['value'].iloc[0]:.3f}"
-        assert {"top1_low", "top1_high", "fold", "seed", "invocation"} <= set(version.tags)
+        assert {"fold", "seed", "invocation"} <= set(version.tags)
+        assert {"top1_low", "top1_high"} <= set(version.tags) or \
+            version.tags["top1_interval"] == "too few objects for an interval"
     assert sum(logged.values()) == 2 * len(trained)
 
 

@@ -10,8 +10,10 @@ Beside top-1, per test set: top-1 on the sets that hold a positive, the robustne
 top-ranked grasp (with the set's best p, an oracle, and its mean p, a random pick), and
 precision@k (the share of positives among the k top-ranked). Each metric is a mean over sets,
 averaged over seeds, with a bootstrap interval over test objects (topgrasp.intervals); with
-folds (split.folds), over the pooled out-of-fold test sets (every object once per seed), the
-interval resampling the folds and then their objects (evaluation.resample_folds).
+folds (split.folds), over the pooled out-of-fold test sets (every object once per seed);
+with partitions (split.repeats), the mean over partitions, the interval drawing objects and
+partitions independently (the interval that held its coverage, topgrasp.calibration). OURS
+against its comparators: topgrasp.comparisons.
 
 The decision diagnostics take the τ decision apart from the pick: the share of sets predicted
 positive; top-1 at the τ best on the test sets themselves (an upper bound, not a result);
@@ -28,7 +30,14 @@ import numpy as np
 import pandas as pd
 
 from topgrasp import intervals, io, methods, tracking
-from topgrasp.methods import BASELINES, OURS
+from topgrasp.comparisons import (
+    DIFFERENCE_COLUMNS,
+    HEADLINE_COMPARATOR,
+    MIN_OBJECTS,
+    comparison_rows,
+    paired_difference,
+    verdict,
+)
 from topgrasp.stage import Input, Output, Stage
 
 # Per-set columns that are averaged into metrics; precision@k columns are added by k.
@@ -172,7 +181,7 @@ def score_file_sets(scores: pd.DataFrame, max_k: int) -> pd.DataFrame:
 
 
 SUMMARY_COLUMNS = ["group", "standoff", "method", "metric", "value", "low", "high", "seeds",
-                   "folds", "objects", "sets"]
+                   "folds", "repeats", "objects", "sets"]
 
 
 def metric_names(max_k: int) -> list[str]:
@@ -180,16 +189,12 @@ def metric_names(max_k: int) -> list[str]:
 
 
 def resample_weights(part: pd.DataFrame, objects: np.ndarray, settings: dict, seed: int):
-    """The bootstrap's (resamples, objects) weights for per-set rows `part` of one group:
-    folds, then objects (intervals.fold_object_weights) where each object lies in one fold
-    (test sets) and evaluation.resample_folds is on; else objects alone (as for training
-    sets, whose objects lie in several folds' training data)."""
-    if settings.get("resample_folds", True) and "fold" in part:
-        by_object = part.groupby("object")["fold"]
-        if (by_object.nunique() == 1).all():
-            object_fold = by_object.first().reindex(objects).to_numpy()
-            return intervals.fold_object_weights(object_fold, settings["bootstrap"], seed)
-    return intervals.object_weights(len(objects), settings["bootstrap"], seed)
+    """The bootstrap's weights for per-set rows `part` of one group: the objects' counts
+    (resamples, objects) and, with partitions (split.repeats, the rows' column `repeat`), the
+    partitions' drawn independently of them (intervals.repeat_weights, the interval that held
+    its coverage in topgrasp.calibration)."""
+    repeats = int(part["repeat"].max()) + 1 if "repeat" in part and len(part) else 1
+    return intervals.repeat_weights(len(objects), repeats, settings["bootstrap"], seed)
 
 
 def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed: int,
@@ -212,11 +217,13 @@ def summarize_metrics(test: pd.DataFrame, names: list[str], settings: dict, seed
             for name, measure in measures.items():
                 point, resampled = measure(mine, objects, weights)
                 samples[method, name] = point, resampled
-                low, high = intervals.percentile_interval(resampled, settings["confidence"])
+                low, high = (intervals.percentile_interval(resampled, settings["confidence"])
+                             if len(objects) >= MIN_OBJECTS else (np.nan, np.nan))
                 summary.append({"group": group, "standoff": standoff, "method": method,
                                 "metric": name, "value": point, "low": low, "high": high,
                                 "seeds": mine["seed"].nunique(),
                                 "folds": mine["fold"].nunique() if "fold" in mine else 1,
+                                "repeats": mine["repeat"].nunique() if "repeat" in mine else 1,
                                 "objects": len(objects),
                                 "sets": mine["set"].nunique()})
     return pd.DataFrame(summary, columns=SUMMARY_COLUMNS), samples_of
@@ -227,69 +234,51 @@ def column_mean(column: str, sets: pd.DataFrame, objects, weights):
     return intervals.seed_mean(sets, column, objects, weights)
 
 
-def decision_auroc(sets: pd.DataFrame, objects: np.ndarray, weights: np.ndarray):
+def decision_auroc(sets: pd.DataFrame, objects: np.ndarray, weights):
     """The AUROC of the top score between the sets whose top pick is positive and the sets
     without a positive (sets whose pick misses an existing positive are left out), the mean
-    over folds and seeds: (value, resampled), over the same resampled objects as every other
-    metric."""
+    over folds, partitions and seeds: (value, resampled), over the same resampled objects
+    (and partitions) as every other metric."""
+    object_counts, repeat_counts = weights
     points, resampled = [], []
     for _, seed in sets.groupby("seed", sort=True):
-        # Scores of different folds' models are not on one scale: an AUROC per fold, then
-        # their mean (where a resample draws no positive or no negative of a fold, the others').
-        folds = [intervals.resampled_auroc(
-            one["top_score"].to_numpy(float), np.searchsorted(objects, one["object"].to_numpy()),
-            one["top_y"].to_numpy() > 0, one["has_positive"].to_numpy() == 0, weights)
-            for _, one in seed.groupby("fold" if "fold" in seed else np.zeros(len(seed)))]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # all NaN: stays NaN
-            points.append(np.nanmean([point for point, _ in folds]))
-            resampled.append(np.nanmean([again for _, again in folds], axis=0))
+        each = {}
+        for repeat, part in intervals.partitions(seed):
+            # Scores of different folds' models are not on one scale: an AUROC per fold, then
+            # their mean (where a resample draws no positive or no negative of a fold, the
+            # others').
+            folds = [intervals.resampled_auroc(
+                one["top_score"].to_numpy(float),
+                np.searchsorted(objects, one["object"].to_numpy()), one["top_y"].to_numpy() > 0,
+                one["has_positive"].to_numpy() == 0, object_counts)
+                for _, one in part.groupby("fold" if "fold" in part else np.zeros(len(part)))]
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # all NaN: stays NaN
+                each[repeat] = (np.nanmean([point for point, _ in folds]),
+                                np.nanmean([again for _, again in folds], axis=0))
+        point, again = intervals.over_partitions(each, repeat_counts)
+        points.append(point)
+        resampled.append(again)
     return float(np.mean(points)), np.mean(resampled, axis=0)
 
 
 def summarize(sets: pd.DataFrame, settings: dict, seed: int):
     """Per (group, stand-off, method, metric) on the test sets: the mean over seeds and its
-    bootstrap interval over test objects, the decision AUROC, and cv_top1 (top-1 of the
-    training sets' out-of-fold scores, its interval over training objects); and per (group,
-    stand-off) and threshold protocol, OURS − best baseline in top-1 with a paired interval
-    (the same resampled objects for every method)."""
+    bootstrap interval over test objects (and partitions), the decision AUROC, and cv_top1
+    (top-1 of the training sets' out-of-fold scores, its interval over training objects); and
+    per (group, stand-off) and threshold protocol, OURS against each comparator in top-1
+    (topgrasp.comparisons)."""
     test = sets[sets["split"] == "test"]
     summary, samples_of = summarize_metrics(test, metric_names(settings["precision_at"]),
                                             settings, seed, {"decision_auroc": decision_auroc})
     cv_top1 = summarize_metrics(sets[sets["split"] == "train"], ["top1"], settings, seed)[0]
     summary = pd.concat([summary, cv_top1.assign(metric="cv_top1")], ignore_index=True)
-    # The same differences over the pooled test objects alone, side by side (with one fold
-    # the same interval).
-    _, objects_only = summarize_metrics(test, list(PROTOCOLS.values()),
-                                        {**settings, "resample_folds": False}, seed)
-    differences = []
-    for (group, standoff), samples in samples_of.items():
-        for protocol, baseline_metric in PROTOCOLS.items():
-            baselines = [b for b in BASELINES
-                         if np.isfinite(samples.get((b, baseline_metric), (np.nan,))[0])]
-            if (OURS, "top1") in samples and baselines:
-                best = max(baselines, key=lambda b: samples[b, baseline_metric][0])
-                difference, low, high = paired_difference(
-                    samples[OURS, "top1"], samples[best, baseline_metric],
-                    settings["confidence"])
-                pooled = objects_only[group, standoff]
-                _, low_objects, high_objects = paired_difference(
-                    pooled[OURS, "top1"], pooled[best, baseline_metric],
-                    settings["confidence"])
-                differences.append({"group": group, "standoff": standoff, "method": OURS,
-                                    "baseline": best, "protocol": protocol,
-                                    "difference": difference, "low": low, "high": high,
-                                    "verdict": verdict(low, high),
-                                    "low_objects": low_objects, "high_objects": high_objects,
-                                    "verdict_objects": verdict(low_objects, high_objects)})
+    repeats = int(test["repeat"].max()) + 1 if "repeat" in test and len(test) else 1
+    objects = test.groupby(["group", "standoff"])["object"].nunique()
+    differences = [row for key, samples in samples_of.items()
+                   for row in comparison_rows(key, samples, objects[key], repeats, PROTOCOLS,
+                                              settings)]
     return summary, pd.DataFrame(differences, columns=DIFFERENCE_COLUMNS)
-
-
-# low, high, verdict: the configured interval (folds then objects, with folds); *_objects:
-# the interval over the pooled test objects alone (the single split's).
-DIFFERENCE_COLUMNS = ["group", "standoff", "method", "baseline", "protocol", "difference",
-                      "low", "high", "verdict", "low_objects", "high_objects",
-                      "verdict_objects"]
 
 
 def paired_table(test: pd.DataFrame, pairs: list[tuple], settings: dict,
@@ -307,29 +296,16 @@ def paired_table(test: pd.DataFrame, pairs: list[tuple], settings: dict,
                     samples[a, metric_a], samples[b, metric_b], settings["confidence"])
                 rows.append({"group": group, "standoff": standoff, "a": a, "metric_a": metric_a,
                              "b": b, "metric_b": metric_b, "difference": difference,
-                             "low": low, "high": high, "verdict": verdict(low, high)})
+                             "low": low, "high": high,
+                             "verdict": verdict(low, high, settings["margin"])})
     return pd.DataFrame(rows)
-
-
-def paired_difference(a: tuple, b: tuple, confidence: float) -> tuple[float, float, float]:
-    """a − b of two (value, resampled) of summarize_metrics over the same resampled objects:
-    (difference, low, high)."""
-    low, high = intervals.percentile_interval(a[1] - b[1], confidence)
-    return a[0] - b[0], low, high
-
-
-def verdict(low: float, high: float) -> str:
-    """Where the interval of OURS − best baseline lies: above zero, below it, or across."""
-    if not (np.isfinite(low) and np.isfinite(high)):
-        return "n/a"
-    return "above 0" if low > 0 else "below 0" if high < 0 else "straddles 0"
 
 
 STAGE = Stage(live=True, files={
     "scores": Input("kept scores of each job", many=True),
     "sets": Output("per-set table (Parquet)"),
     "summary": Output("metrics with intervals (CSV)", artifact=True),
-    "differences": Output("OURS − best baseline (CSV)", artifact=True),
+    "differences": Output("OURS − each comparator (CSV)", artifact=True),
 })
 
 
@@ -340,7 +316,9 @@ def summary_metrics(summary: pd.DataFrame, differences: pd.DataFrame) -> dict:
     for row in summary[summary["metric"] == "top1"].itertuples():
         key = f"top1/{row.method}/{row.group}" + ("/standoff1" if row.standoff else "")
         metrics.update({key: row.value, f"{key}/low": row.low, f"{key}/high": row.high})
-    for row in differences[differences["protocol"] == HEADLINE].itertuples():
+    headline = (differences["protocol"] == HEADLINE) & (
+        differences["comparator"] == HEADLINE_COMPARATOR)
+    for row in differences[headline].itertuples():
         key = f"top1_difference/{row.group}" + ("/standoff1" if row.standoff else "")
         metrics.update({key: row.difference, f"{key}/low": row.low, f"{key}/high": row.high})
     return metrics
@@ -349,11 +327,26 @@ def summary_metrics(summary: pd.DataFrame, differences: pd.DataFrame) -> dict:
 def registry_tags(summary: pd.DataFrame) -> dict:
     """Each (method, group, stand-off)'s Table 5 cell, top-1 with its interval, as tags of
     the planners this invocation registered (topgrasp.planner)."""
+    from topgrasp.comparisons import TOO_FEW
     from topgrasp.planner import registered_name
 
-    return {registered_name(r.method, r.group, r.standoff):
-            {"top1": f"{r.value:.3f}", "top1_low": f"{r.low:.3f}", "top1_high": f"{r.high:.3f}"}
+    def cell(r) -> dict:
+        if np.isnan(r.low):  # below the objects an interval needs
+            return {"top1": f"{r.value:.3f}", "top1_interval": TOO_FEW}
+        return {"top1": f"{r.value:.3f}", "top1_low": f"{r.low:.3f}", "top1_high": f"{r.high:.3f}"}
+
+    return {registered_name(r.method, r.group, r.standoff): cell(r)
             for r in summary[summary["metric"] == "top1"].itertuples()}
+
+
+def with_partitions(sets: pd.DataFrame, folds: int) -> pd.DataFrame:
+    """`sets` with each job's fold as split.folds counts it and its partition (`repeat`): the
+    training jobs' folds count on through the partitions (dataset.fold_parts). Without
+    partitions (every fold below `folds`), as it is."""
+    if not len(sets) or sets["fold"].max() < folds:
+        return sets
+    job = sets["fold"].astype(int)
+    return sets.assign(fold=job % folds, repeat=job // folds)
 
 
 def run(args) -> tracking.Logged:
@@ -362,7 +355,8 @@ def run(args) -> tracking.Logged:
               for path in args.scores]
     empty = pd.DataFrame(columns=["method", "group", "standoff", "fold", "seed", "split",
                                   "set", "object"])  # no group had training data
-    sets = pd.concat([t for t in tables if len(t)] or [empty], ignore_index=True)
+    sets = with_partitions(pd.concat([t for t in tables if len(t)] or [empty],
+                                     ignore_index=True), args.config["split"]["folds"])
     summary, differences = summarize(sets, settings, args.config["seed"])
     io.write_parquet(args.sets, sets)
     io.write_csv(args.summary, summary)

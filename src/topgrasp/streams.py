@@ -20,6 +20,10 @@ their draws never repeat the labels' numbers and each is reproducible on its own
                                                 label is flipped (training.label_flips; per
                                                 grasp, without the view)
 
+Not per object: [config seed, SPLIT_STREAM, group index, repeat] deals a group's objects to
+train / test or to its folds in partition `repeat` (split.repeats; topgrasp.dataset), so a
+group's split depends on its own objects alone.
+
 A new draw takes a new id here: reusing one would correlate two draws that should not be."""
 
 EXECUTION_STREAM = 1
@@ -28,3 +32,4 @@ VIEWPOINT_STREAM = 3
 TRIAL_STREAM = 4
 RANDOM_STREAM = 5
 LABEL_FLIP_STREAM = 6
+SPLIT_STREAM = 7

@@ -279,8 +279,9 @@ def test_a_release_carries_its_models_with_cards_checksummed(pipeline, config, t
     assert f"small_train `{digest}`" in card
     assert release_data.sha256(release / "templates" / "small-train.npy") in card
     assert "0.625 [0.375, 0.750]" in card  # its Table 5 row, not cv_top1's
-    # Closed loop: 1.0, 0.0, 0.5 over one object's three views (the interval of one object).
-    assert "Closed-loop success" in card and "0.500 [0.500, 0.500]" in card
+    # Closed loop: 1.0, 0.0, 0.5 over one object's three views: too few objects for an interval.
+    assert "Closed-loop success" in card
+    assert "0.500 (too few objects for an interval: 1 test objects" in card
     assert "8.5 cm opening" in card and "metres" in card and "## Licence" in card
     table = pd.read_csv(release / "models" / "models.csv")
     assert table[["top1", "closed_loop"]].iloc[0].tolist() == [0.625, 0.5]

@@ -15,6 +15,7 @@ from pathlib import Path
 import pandas as pd
 
 from topgrasp import io, methods, model_archive, release_data, release_meta, tracking
+from topgrasp.comparisons import TOO_FEW
 from topgrasp.dataset import fold_parts, parts
 from topgrasp.stage import Input, Output, Stage
 from topgrasp.tables import execution_summary
@@ -41,9 +42,12 @@ def interval(found: dict, key: tuple, confidence: float) -> str:
     row = found.get(key)
     if row is None:
         return "n/a (not in the run's results)"
+    counted = (f"{row.objects} test objects; {row.sets} sets, {row.seeds} seed(s), "
+               f"{row.folds} fold(s)")
+    if pd.isna(row.low):  # below the objects an interval needs (topgrasp.comparisons)
+        return f"{row.value:.3f} ({TOO_FEW}: {counted})"
     return (f"{row.value:.3f} [{row.low:.3f}, {row.high:.3f}] ({confidence:.0%} interval "
-            f"over {row.objects} test objects; {row.sets} sets, {row.seeds} seed(s), "
-            f"{row.folds} fold(s))")
+            f"over {counted})")
 
 
 def training_data(info: dict, args, release: dict, checksums: dict) -> list[dict]:

@@ -384,7 +384,9 @@ def test_release_models_on_the_smoke_run_releases_every_model_predict_loads(smok
     top1 = summary[(summary["method"] == row["method"]) & (summary["group"] == row["group"])
                    & (summary["standoff"] == row["standoff"]) & (summary["metric"] == "top1")]
     card = (release / row["card"]).read_text()
-    assert f"{top1['value'].iloc[0]:.3f} [{top1['low'].iloc[0]:.3f}" in card
+    value, low = top1["value"].iloc[0], top1["low"].iloc[0]
+    assert (f"{value:.3f} [{low:.3f}" if pd.notna(low)
+            else f"{value:.3f} (too few objects for an interval") in card
     # The released file predicts what the run's own does, on a view the pipeline rendered.
     split = pd.read_csv(run / "results" / "dataset" / "split.csv")
     seen = split.loc[split["group"] == row["group"], "object"].iloc[0]

@@ -88,13 +88,18 @@ def check_cloud(points, viewpoint) -> tuple[np.ndarray, np.ndarray]:
     return points, viewpoint
 
 
+def closing_axis(grasp: dict) -> np.ndarray:
+    """The direction the jaws close along (the hand's x axis) of a grasp as predict prints it."""
+    from topgrasp.geometry import hand_rotation
+
+    return hand_rotation(np.array(grasp["approach"])[None], np.array([grasp["roll"]]))[0][:, 0]
+
+
 def jaw_width(points: np.ndarray, grasp: dict) -> float | None:
     """The cloud's extent along the grasp's closing axis, over the points within JAW_RADIUS
     of the closing line through its contact: how wide the jaws must open (a lower bound when
     the far side is unseen; None with fewer than two such points)."""
-    from topgrasp.geometry import hand_rotation
-
-    closing = hand_rotation(np.array(grasp["approach"])[None], np.array([grasp["roll"]]))[0][:, 0]
+    closing = closing_axis(grasp)
     offsets = points - np.array(grasp["contact"])
     along = offsets @ closing
     near = np.linalg.norm(offsets - along[:, None] * closing, axis=1) <= JAW_RADIUS
@@ -187,8 +192,8 @@ def top_grasp(model, info: dict, points: np.ndarray, pose: np.ndarray,
     """The best-scoring hypothesis of the cloud seen from `pose` (choose), each grasp with
     its jaw width from the cloud, as a JSON-ready dict."""
     result = choose(model, info, candidates(info["settings"], points, pose, contact_points), k)
-    for grasp in [result["grasp"], *(r["grasp"] for r in result.get("ranked", []))]:
-        grasp["width"] = jaw_width(points, grasp)
+    for choice in result.get("ranked", [result]):  # ranked[0]'s grasp is result["grasp"]
+        choice["grasp"]["width"] = jaw_width(points, choice["grasp"])
     return result
 
 
@@ -199,11 +204,9 @@ def draw(path, points: np.ndarray, result: dict, eye) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from topgrasp.geometry import hand_rotation
-
     grasp = result["grasp"]
     contact, approach = np.array(grasp["contact"]), np.array(grasp["approach"])
-    closing = hand_rotation(approach[None], np.array([grasp["roll"]]))[0][:, 0]
+    closing = closing_axis(grasp)
     shown = points[np.random.default_rng(0).permutation(len(points))[:4000]]
     figure = plt.figure(figsize=(6, 6))
     ax = figure.add_subplot(projection="3d")

@@ -30,7 +30,7 @@ def test_configuration_reference_is_in_step_with_the_schema():
         "> docs/configuration.md")
 
 
-@pytest.mark.parametrize("name", ["config.yaml", "smoke.yaml", "paper.yaml"])
+@pytest.mark.parametrize("name", ["config.yaml", "smoke.yaml", "paper.yaml", "hands/panda.yaml"])
 def test_shipped_configs_are_valid(name):
     config = load_config_file(ROOT / "config" / name)
     assert config["labels"]["threshold"] == 0.9

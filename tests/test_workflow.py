@@ -27,6 +27,9 @@ from topgrasp import methods
         ({"labels": {"threshold": 1.5}}, "1.5 is greater than the maximum of 1"),
         ({"sources": {"random_urdfs": 0, "named": [], "bottles": 0}}, "yields no objects"),
         ({"mesh_dir": "/no/such/folder"}, "mesh_dir"),
+        ({"gripper": {"urdf": "pybullet_data:pr2_gripper.urdf",
+                      "finger_joints": ["left_gripper_joint", "right_gripper_joint"]}},
+         "topgrasp closes prismatic fingers"),
     ],
 )
 def test_bad_config_fails_before_any_job_naming_the_key(tmp_path, overrides, named):
@@ -269,6 +272,14 @@ def test_label_threshold_reruns_binarize_onward_never_the_simulation(smoke_runs)
     rerun = jobs_to_run(smoke_runs[0], labels={"threshold": 0.5})
     assert set(rerun) == {"binarize", "split", "sets", "train", "evaluate", "execute",
                           "execute_references", "closed_loop", "report", "all"}
+
+
+@pytest.mark.slow
+def test_another_hand_reruns_simulate_onward_never_the_views_grasps_or_templates(smoke_runs):
+    panda = yaml.safe_load((ROOT / "config" / "hands" / "panda.yaml").read_text())
+    rerun = jobs_to_run(smoke_runs[0], **panda)
+    assert set(rerun) == {"simulate", "binarize", "split", "sets", "train", "evaluate",
+                          "execute", "execute_references", "closed_loop", "report", "all"}
 
 
 @pytest.mark.slow

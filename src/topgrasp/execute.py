@@ -31,6 +31,7 @@ import pandas as pd
 from topgrasp import io
 from topgrasp.evaluate import score_file_sets
 from topgrasp.grasps import Grasp
+from topgrasp.hand_urdf import hand_digest
 from topgrasp.simulate import OUTCOMES, GraspSimulator, Outcome, perturb_pose, perturbations
 from topgrasp.stage import Input, Output, Stage
 from topgrasp.streams import EXECUTION_STREAM, RANDOM_PICK_STREAM
@@ -178,6 +179,7 @@ class TrialStore:
         digest.update(pd.util.hash_pandas_object(grasps, index=False).to_numpy().tobytes())
         blocks = {key: config[key] for key in ("gripper", "simulation", "execution")}
         digest.update(json.dumps([int(seed), blocks], sort_keys=True).encode())
+        digest.update(hand_digest(config["gripper"]).encode())
         digest.update(code_digest().encode())
         return digest.hexdigest()
 

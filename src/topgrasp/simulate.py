@@ -39,7 +39,7 @@ from tqdm import tqdm
 from topgrasp import io
 from topgrasp.collision import bounded_collision
 from topgrasp.grasps import Grasp, pose_arrays
-from topgrasp.hand import PALM, Hand
+from topgrasp.hand import Hand
 from topgrasp.stage import MESH_FOLDER, Input, Output, Stage
 from topgrasp.tracking import Logged
 
@@ -327,7 +327,7 @@ def sweep(hand: Hand, body: int, start: np.ndarray, approach: np.ndarray, travel
             # Still apart after MAX_SWEEPS jumps (a grazing approach): touching too.
             reach = max(distance, tolerance)
             near = {link for link, d in points if d <= reach}
-            return at, near != {PALM}
+            return at, bool(near & hand.finger_links)
         moved += min(distance - tolerance / 2, left)
 
 

@@ -9,6 +9,7 @@ from snakemake.utils import Paramspace
 
 from topgrasp import methods, regimes
 from topgrasp.dataset import fold_parts, parts
+from topgrasp.hand_urdf import HandError, hand_digest
 from topgrasp.release import DATA_BLOCKS
 from topgrasp.train import DATA_SETTINGS, JOB_SETTINGS
 from topgrasp.sources import GROUPS, ConfigError, list_objects
@@ -23,7 +24,9 @@ try:
     REGISTRY = methods.registry()
     # The methods to train: training.methods, or every installed one (topgrasp.methods).
     METHODS = methods.configured(config["training"])
-except (ConfigError, methods.MethodError) as error:
+    # The hand's files: a param of the stages that simulate, so an edited URDF reruns them.
+    HAND_DIGEST = hand_digest(config["gripper"])
+except (ConfigError, methods.MethodError, HandError) as error:
     raise WorkflowError(f"config error: {error}") from None
 
 

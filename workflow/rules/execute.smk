@@ -22,6 +22,7 @@ rule execute:
         config=stage_config("gripper", "simulation", "execution"),
         seeds=group_field("seed"),
         store=TRIAL_STORE,
+        hand=HAND_DIGEST,
         wildcards=job_wildcards,
         files=stage_files,
     shell:
@@ -49,6 +50,7 @@ rule execute_references:
         config=stage_config("gripper", "simulation", "execution"),
         seeds=group_field("seed"),
         store=TRIAL_STORE,
+        hand=HAND_DIGEST,
         wildcards=job_wildcards,
         files=stage_files,
     shell:
@@ -89,6 +91,7 @@ rule closed_loop:
             "split",
         ),
         seeds=group_field("seed"),
+        hand=HAND_DIGEST,
         wildcards=job_wildcards,
         files=stage_files,
     shell:

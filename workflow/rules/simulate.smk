@@ -16,6 +16,7 @@ rule simulate:
         # Only the trained stand-offs' grasps are tried (the labels of one do not depend on
         # whether the other is simulated: topgrasp.simulate).
         standoffs=sorted(config["training"]["standoffs"]),
+        hand=HAND_DIGEST,
         wildcards=job_wildcards,
         files=stage_files,
     shell:

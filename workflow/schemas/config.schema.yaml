@@ -129,12 +129,29 @@ properties:
     type: object
     additionalProperties: false
     default: {}
-    description: The parallel-jaw hand (src/topgrasp/data/gripper.urdf; geometry must match it).
+    description: "The parallel-jaw hand: the project's own (src/topgrasp/data/gripper.urdf) or one cut from a URDF (docs/simulation.md, Your own gripper); its geometry is checked against these settings."
     properties:
+      urdf: {type: ["string", "null"], default: null,
+             description: "The hand's URDF: null for the project's own; a path (relative: to the working directory), or pybullet_data:<path> for one inside pybullet_data (e.g. pybullet_data:franka_panda/panda.urdf)."}
+      base_link: {type: ["string", "null"], default: null,
+                  description: "The hand's root link in the URDF (a robot's hand link, e.g. panda_hand); null: the URDF's root."}
+      finger_joints: {type: array, items: {type: string}, minItems: 2, maxItems: 2,
+                      default: [finger_right_joint, finger_left_joint],
+                      description: "The two prismatic finger joints, the first opening along +x of the hand frame and the second along -x, each by its joint value."}
+      hand_frame:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "topgrasp's hand frame in base_link's frame: origin at the centre of the palm's front face, z the approach, x the first finger's opening direction."
+        properties:
+          xyz: {type: array, items: {type: number}, minItems: 3, maxItems: 3, default: [0.0, 0.0, 0.0],
+                description: Position (m).}
+          rpy: {type: array, items: {type: number}, minItems: 3, maxItems: 3, default: [0.0, 0.0, 0.0],
+                description: "Roll, pitch, yaw (rad), as a URDF joint's origin."}
       max_opening: {type: number, exclusiveMinimum: 0, default: 0.085,
                     description: Distance (m) between the open fingers' inner faces.}
       finger_length: {type: number, exclusiveMinimum: 0, default: 0.05,
-                      description: Finger length (m) beyond the palm; checked against the URDF.}
+                      description: "Finger length (m) beyond the palm (the hand frame's origin); checked against the URDF."}
       finger_force: {type: number, exclusiveMinimum: 0, default: 20.0,
                      description: Force limit (N) of each finger's motor.}
       closing_speed: {type: number, exclusiveMinimum: 0, default: 0.1,

@@ -76,3 +76,33 @@ def test_fingers_in_occluded_space_lower_the_score():
     free = score(points, normals, [0.0, 0.0, 0.03])[0]
     hidden = score(points, normals, [0.0, 0.0, 0.03], camera=(pose, k, depth))[0]
     assert hidden == pytest.approx(free - 1.0)  # every finger sample lies behind that surface
+
+
+def test_the_method_scores_a_rendered_cloud_through_the_registry(config):
+    """The method as the pipeline and `topgrasp predict` call it: the registry's kind on a
+    box's hypotheses in one cloud (CloudHypotheses.from_view), its model from `fit`."""
+    from helpers import grasp_table
+
+    from topgrasp import methods
+    from topgrasp.clouds import CLOUD_SETTINGS, CloudHypotheses
+    from topgrasp.predict import depth_image
+
+    points, normals = box_faces((0.04, 0.12, 0.06))
+    pose = np.eye(4)
+    pose[:3, :3], pose[:3, 3] = FROM_ABOVE, [0.0, 0.0, 0.5]
+    k = intrinsics(config["camera"])
+    view = {"points": points, "normals": normals, "camera_poses": pose[None], "intrinsics": k,
+            "depth": depth_image(points, pose, k, config["camera"]["height"],
+                                 config["camera"]["width"])[None],
+            "view_offsets": np.array([0, len(points)])}
+    # Closing along x (4 cm: fits) and along y (12 cm: the fingers hit the top face).
+    grasps = grasp_table(np.tile([0.0, 0.0, 0.03], (2, 1)), np.tile([0.0, 0.0, 1.0], (2, 1)),
+                         np.array([0.0, np.pi / 2]), 0.0)
+    method = methods.get("antipodal")
+    assert method.reads_cloud
+    model, _ = method.fit(None, config["training"], 0)
+    assert method.kind.load(method.kind.save(model), {}) == model
+    hypotheses = CloudHypotheses.from_view(grasps, view,
+                                           {key: config[key] for key in CLOUD_SETTINGS})
+    across, along = method.kind.score(model, hypotheses, "cpu")
+    assert across > 0 > along + np.pi

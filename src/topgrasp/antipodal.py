@@ -44,7 +44,8 @@ def antipodal_scores(points, normals, positions, rotations, hand: dict, friction
     points and normals (P,3, object frame). `hand`: the gripper block (max_opening,
     finger_length); `settings`: finger_half_width, finger_thickness, min_points,
     contact_band, occlusion_weight, occlusion_samples; `camera`: the view's (pose 4x4,
-    intrinsics 3x3, depth image) for the occlusion term, or None to skip it."""
+    intrinsics 3x3, depth image) for the occlusion term, or None to skip it; `friction`:
+    the objects' (mesh.friction)."""
     half_opening = float(hand["max_opening"]) / 2
     length = float(hand["finger_length"])
     half_width = float(settings["finger_half_width"])

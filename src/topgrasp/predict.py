@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from topgrasp import methods, model_archive
+from topgrasp.clouds import CloudHypotheses
 from topgrasp.geometry import look_at
 from topgrasp.grasps import Grasp, farthest_points, grasp_table
 from topgrasp.stage import Input, Output, Stage
@@ -137,11 +138,22 @@ def hypotheses(points, pose, settings: dict, contact_points: int | None = None,
 
 class Candidates(NamedTuple):
     """The hypotheses of one cloud that pass the sets' angle limit: the grasps table of every
-    hypothesis, the templates (N,3,H,W) and their index rows (grasp_id_0, grasp_id_1, ...)."""
+    hypothesis, the templates (N,3,H,W), their index rows (grasp_id_0, grasp_id_1, ...), and
+    the view's arrays (hypotheses' `view`: what a method that reads the cloud scores)."""
 
     grasps: pd.DataFrame
     templates: np.ndarray
     index: pd.DataFrame
+    view: dict
+
+    def inputs(self, method, info: dict):
+        """What `method` scores for the index rows at the model's stand-off: the templates,
+        or for a method that reads the cloud, each row's hypothesis in the view's cloud."""
+        if not method.reads_cloud:
+            return self.templates
+        ids = self.index[f"grasp_id_{info['standoff']}"].to_numpy()
+        return CloudHypotheses.from_view(self.grasps.set_index("grasp_id").loc[ids], self.view,
+                                         info["settings"])
 
     def pose(self, row: int, standoff: int) -> dict:
         """The grasp of index row `row` at a stand-off, as predict prints it."""
@@ -170,13 +182,14 @@ def candidates(settings: dict, points: np.ndarray, pose: np.ndarray,
     if not keep.any():
         raise ValueError("no grasp hypothesis of this cloud yields a template: is the cloud "
                          "one object, in metres, seen from the given viewpoint?")
-    return Candidates(grasps, templates[keep], index[keep].reset_index(drop=True))
+    return Candidates(grasps, templates[keep], index[keep].reset_index(drop=True), view)
 
 
 def choose(model, info: dict, found: Candidates, k: int = 1) -> dict:
     """The best-scoring of `found` by the model, as a JSON-ready dict; with `k` > 1, the k
     best as its `ranked` list (best first, ties in the hypotheses' order)."""
-    score = methods.get(info["method"]).kind.score(model, found.templates, "cpu")
+    method = methods.get(info["method"])
+    score = method.kind.score(model, found.inputs(method, info), "cpu")
     order = np.argsort(-np.asarray(score, dtype=float), kind="stable")[:k]
     ranked = [{"score": float(score[i]), "predicted_success": bool(score[i] >= info["tau"]),
                "grasp": found.pose(int(i), info["standoff"])} for i in order]

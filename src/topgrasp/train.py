@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from topgrasp import io, methods, model_archive, tracking, tuning
+from topgrasp.clouds import CLOUD_SETTINGS, CloudHypotheses
 from topgrasp.dataset import flipped_rows
 from topgrasp.evaluate import choose_threshold, object_folds, top1_accuracy
 from topgrasp.stage import Input, Output, Stage
@@ -31,8 +32,8 @@ class Split:
 
     def __init__(self, templates_paths, index_paths, standoff: int):
         templates_paths, index_paths = np.atleast_1d(templates_paths, index_paths)
-        columns = {"object": "object", "set": "set", f"grasp_id_{standoff}": "grasp_id",
-                   f"y{standoff}": "y", f"p{standoff}": "p"}
+        columns = {"object": "object", "view": "view", "set": "set",
+                   f"grasp_id_{standoff}": "grasp_id", f"y{standoff}": "y", f"p{standoff}": "p"}
         indexes = [pd.read_parquet(path).reindex(columns=list(columns)).rename(columns=columns)
                    for path in index_paths]
         arrays = [np.load(path, mmap_mode="r") for path in templates_paths]
@@ -56,6 +57,14 @@ class Split:
         self.objects = self.rows["object"].to_numpy()
         self.set_id = pd.factorize(self.rows["set"])[0]
         self.y = self.rows["y"].to_numpy()
+        self.clouds = None  # CloudHypotheses of the rows, for a method that reads the cloud
+
+    def batch(self, rows=None):
+        """What a method scores for `rows` (all, in order, when None): the templates in
+        memory, or the rows' CloudHypotheses where the split has them (`clouds`)."""
+        if self.clouds is not None:
+            return self.clouds if rows is None else self.clouds.take(rows)
+        return np.asarray(self.x if rows is None else self.x[rows])
 
     def __len__(self) -> int:
         return len(self.y)
@@ -74,6 +83,7 @@ class Split:
         part.rows = self.rows.iloc[rows].reset_index(drop=True)
         part.objects, part.y = self.objects[rows], self.y[rows]
         part.set_id = pd.factorize(self.set_id[rows])[0]
+        part.clouds = None if self.clouds is None else self.clouds.take(rows)
         return part
 
 
@@ -90,14 +100,14 @@ def out_of_fold_scores(method, data: Split, training, seed, device):
     folds = min(training["cv_folds"], len(np.unique(data.objects)))
     if folds < 2:
         _, score, _ = fit(method, data, training, seed, device)
-        return score(np.asarray(data.x)), np.full(len(data), -1)
+        return score(data.batch()), np.full(len(data), -1)
     fold = object_folds(data.objects, folds, seed)
     scores = np.zeros(len(data))
     for k in range(folds):
         held_out = np.flatnonzero(fold == k)
         _, score, _ = fit(method, data.subset(np.flatnonzero(fold != k)), training, seed,
                           device)
-        scores[held_out] = score(np.asarray(data.x[held_out]))
+        scores[held_out] = score(data.batch(held_out))
     return scores, fold
 
 
@@ -165,7 +175,7 @@ def train_and_score(method, group, standoff, seed, train: Split, test: Split, tr
         metrics["tuned"] = best["candidate"]
     model, score, history = fit(method, train, chosen, seed, device, log=tracking.log_step)
     scores = pd.concat([kept_scores(train, "train", train_scores, best["cv_fold"]),
-                        kept_scores(test, "test", score(np.asarray(test.x)), -1)],
+                        kept_scores(test, "test", score(test.batch()), -1)],
                        ignore_index=True).assign(**keys)[SCORE_COLUMNS]
     tried = [{key: t[key] for key in ("candidate", "cv_top1", "tau")} for t in trials]
     return TrainingResult(
@@ -191,6 +201,10 @@ STAGE = Stage(live=True, files={
     "test_templates": Input("the group's test templates array (.npy): the test part, or the "
                             "fold's"),
     "test_index": Input("its index (Parquet)"),
+    "views": Input("the group's views (.npz), for a method that reads the cloud", many=True,
+                   optional=True),
+    "grasps": Input("the group's grasps (Parquet), in the same order", many=True,
+                    optional=True),
     "model": Output("model file"),
     "metrics": Output("metrics JSON", artifact=True),
     "history": Output("training history (.npz)"),
@@ -204,13 +218,19 @@ JOB_SETTINGS = ("device", "threads", "cv_folds", "label_flips")
 DATA_SETTINGS = ("camera", "views", "grasps", "templates", "sets")
 
 
+def data_settings(method) -> tuple[str, ...]:
+    """The config blocks `method`'s models are made with and read at deployment: DATA_SETTINGS,
+    and for a method that reads the cloud CLOUD_SETTINGS (the hand, the friction)."""
+    return (*DATA_SETTINGS, *(CLOUD_SETTINGS if method.reads_cloud else ()))
+
+
 def model_info(metrics: dict, config: dict, training: dict, method) -> dict:
     """What a model file says about its model (topgrasp.model_archive): the job and τ (from
     the job's `metrics`), and the settings of its data and of its method (`training`: as
     trained, tuned or not)."""
     keys = ("method", "group", "standoff", "fold", "seed", "tau", "template_shape")
     return {**{key: metrics[key] for key in keys},
-            "settings": {**{key: config[key] for key in DATA_SETTINGS},
+            "settings": {**{key: config[key] for key in data_settings(method)},
                          **{key: training[key] for key in method.config}}}
 
 
@@ -221,6 +241,11 @@ def run(args) -> tracking.Logged:
     train, test = (Split(templates, index, args.standoff) for templates, index in
                    ((args.train_templates, args.train_index),
                     (args.test_templates, args.test_index)))
+    if method.reads_cloud:
+        settings = {key: args.config[key] for key in CLOUD_SETTINGS}
+        for split in (train, test):
+            split.clouds = CloudHypotheses.from_files(split.rows, args.views, args.grasps,
+                                                      settings)
     flips = training["label_flips"]  # the training labels only, never the test ones
     train.flip(flipped_rows(train.rows, flips["rate"], flips["unit"], args.config["seed"]))
     result = train_and_score(method, args.group, args.standoff, args.seed, train, test,

@@ -11,7 +11,7 @@ from topgrasp import methods, regimes
 from topgrasp.dataset import fold_parts, parts
 from topgrasp.hand_urdf import HandError, hand_digest
 from topgrasp.release import DATA_BLOCKS
-from topgrasp.train import DATA_SETTINGS, JOB_SETTINGS
+from topgrasp.train import JOB_SETTINGS, data_settings
 from topgrasp.sources import GROUPS, ConfigError, list_objects
 from topgrasp.tracking import config_hash
 
@@ -75,6 +75,12 @@ def group_files(pattern):
     return lambda wildcards: expand(pattern, object=group_objects(wildcards.group))
 
 
+def cloud_files(pattern):
+    """group_files(pattern) for a training job whose method reads the cloud, else none."""
+    files = group_files(pattern)
+    return lambda wildcards: files(wildcards) if REGISTRY[wildcards.method].reads_cloud else []
+
+
 def group_field(field):
     """A column of the object table for every object of the job's group, space-separated,
     in the order of group_files."""
@@ -131,7 +137,7 @@ def method_config(method, of=None):
     if grid:  # its tuning grid, if it has one (training.tune)
         own["tune"] = {method: grid}
     # The data's settings go into the model file, for topgrasp predict.
-    data = {key: of[key] for key in DATA_SETTINGS}
+    data = {key: of[key] for key in data_settings(REGISTRY[method])}
     return json.dumps({"seed": of["seed"], **data, "training": own}, sort_keys=True)
 
 

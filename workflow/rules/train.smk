@@ -4,6 +4,8 @@ rule train:
         train_index=fold_files("train", ".parquet"),
         test_templates=fold_files("test", ".npy"),
         test_index=fold_files("test", ".parquet"),
+        views=cloud_files("results/views/{object}.npz"),
+        grasps=cloud_files("results/grasps/{object}.parquet"),
     output:
         model="results/models/{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}.model",
         metrics="results/metrics/{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}.json",

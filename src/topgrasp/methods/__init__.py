@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import Any
 
-BUILTIN = ("forest", "cnn", "ranking", "listnet", "lambdarank", "topn")
+BUILTIN = ("forest", "cnn", "ranking", "listnet", "lambdarank", "topn", "antipodal")
 ENTRY_POINT_GROUP = "topgrasp.methods"
 # Table 5's rows (paper Sec. VI): OURS against the better of its baselines.
 OURS, BASELINES = "ranking", ("forest", "cnn")
@@ -57,7 +57,13 @@ class Method:
     "description": "..."}}}`. It is an object (unknown keys are errors, default {}) unless the
     fragment says otherwise, and it joins `config`, so `fit` gets it and its jobs rerun when
     it changes. The built-in methods have none: their blocks, some shared (cnn, ranking),
-    are written in workflow/schemas/config.schema.yaml."""
+    are written in workflow/schemas/config.schema.yaml.
+
+    `reads_cloud`: the method scores hypotheses from the view's cloud, not from templates:
+    its `fit` gets the same train.Split, whose `cloud_batch()` it may read, and its kind's
+    `score` gets topgrasp.clouds.CloudHypotheses (each hypothesis's view cloud and normals,
+    camera, hand pose, and the config's gripper and mesh blocks) where every other
+    method's gets templates, in training, evaluation and `topgrasp predict` alike."""
 
     name: str
     label: str
@@ -66,6 +72,7 @@ class Method:
     kind: ModelKind
     natural_threshold: float | None = None
     settings: dict | None = None
+    reads_cloud: bool = False
 
     def __post_init__(self):
         if self.settings is not None and self.name not in self.config:

@@ -318,6 +318,15 @@ def test_ranking_learning_rate_reruns_only_its_methods_training_and_the_tables(s
 
 
 @pytest.mark.slow
+def test_the_antipodal_planners_setting_reruns_its_jobs_alone_never_the_data(smoke_runs):
+    config = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
+    training = {**config["training"], "antipodal": {"min_points": 8}}
+    rerun = jobs_to_run(smoke_runs[0], training=training)
+    assert rerun == Counter({"train": 4, "execute": 4, "closed_loop": 4, "evaluate": 1,
+                             "report": 1, "all": 1})
+
+
+@pytest.mark.slow
 def test_an_evaluation_setting_reruns_evaluate_and_report_never_training(smoke_runs):
     for change in ({"precision_at": 3}, {"bootstrap": 500}):
         rerun = jobs_to_run(smoke_runs[0], evaluation=change)

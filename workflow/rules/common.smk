@@ -141,7 +141,11 @@ def method_config(method, of=None):
     return json.dumps({"seed": of["seed"], **data, "training": own}, sort_keys=True)
 
 
-TRAINING_JOBS = "{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}"
+# The keys every per-job file is named by: a (group, stand-off, fold), a training seed of it,
+# and a method's training job.
+FOLD_KEY = "{group}_standoff{standoff}_fold{fold}"
+JOB_KEY = f"{FOLD_KEY}_seed{{seed}}"
+TRAINING_JOBS = f"{{method}}/{JOB_KEY}"
 TRAINING = dict(
     method=METHODS,
     group=GROUPS,
@@ -153,14 +157,14 @@ TRAINING_SCORES = expand(f"results/scores/{TRAINING_JOBS}.parquet", **TRAINING)
 EXECUTIONS = [
     *expand(f"results/execution/{TRAINING_JOBS}.parquet", **{**TRAINING, "fold": range(FOLDS)}),
     *expand(
-        "results/execution/references/{group}_standoff{standoff}_fold{fold}.parquet",
+        f"results/execution/references/{FOLD_KEY}.parquet",
         group=GROUPS,
         standoff=config["training"]["standoffs"],
         fold=range(FOLDS),
     ),
 ]
 CLOSED_LOOPS = expand(
-    "results/closed_loop/{group}_standoff{standoff}_fold{fold}_seed{seed}.parquet",
+    f"results/closed_loop/{JOB_KEY}.parquet",
     group=GROUPS,
     standoff=config["training"]["standoffs"],
     fold=range(FOLDS),
@@ -168,7 +172,7 @@ CLOSED_LOOPS = expand(
 )
 # Fig. 6: ranking training of each group, first trained stand-off, first fold and seed.
 FIG6_HISTORIES = expand(
-    "results/metrics/ranking/{group}_standoff{standoff}_fold{fold}_seed{seed}.npz",
+    f"results/metrics/ranking/{JOB_KEY}.npz",
     group=GROUPS,
     standoff=config["training"]["standoffs"][0],
     fold=0,

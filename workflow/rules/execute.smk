@@ -13,9 +13,9 @@ rule execute:
     output:
         out=f"results/execution/{TRAINING_JOBS}.parquet",
     log:
-        "logs/execute/{method}_{group}_standoff{standoff}_fold{fold}_seed{seed}.log",
+        f"logs/execute/{{method}}_{JOB_KEY}.log",
     benchmark:
-        "results/benchmarks/execute/{method}_{group}_standoff{standoff}_fold{fold}_seed{seed}.tsv"
+        f"results/benchmarks/execute/{{method}}_{JOB_KEY}.tsv"
     conda:
         "../envs/topgrasp.yaml"
     params:
@@ -39,11 +39,11 @@ rule execute_references:
         meshes=group_files("results/meshes/{object}"),
         grasps=group_files("results/grasps/{object}.parquet"),
     output:
-        out="results/execution/references/{group}_standoff{standoff}_fold{fold}.parquet",
+        out=f"results/execution/references/{FOLD_KEY}.parquet",
     log:
-        "logs/execute/references_{group}_standoff{standoff}_fold{fold}.log",
+        f"logs/execute/references_{FOLD_KEY}.log",
     benchmark:
-        "results/benchmarks/execute/references_{group}_standoff{standoff}_fold{fold}.tsv"
+        f"results/benchmarks/execute/references_{FOLD_KEY}.tsv"
     conda:
         "../envs/topgrasp.yaml"
     params:
@@ -66,17 +66,14 @@ rule execute_references:
 rule closed_loop:
     input:
         split="results/dataset/split.csv",
-        models=expand(
-            "results/models/{method}/{{group}}_standoff{{standoff}}_fold{{fold}}_seed{{seed}}.model",
-            method=METHODS,
-        ),
+        models=lambda w: expand(f"results/models/{TRAINING_JOBS}.model", method=METHODS, **w),
         meshes=group_files("results/meshes/{object}"),
     output:
-        out="results/closed_loop/{group}_standoff{standoff}_fold{fold}_seed{seed}.parquet",
+        out=f"results/closed_loop/{JOB_KEY}.parquet",
     log:
-        "logs/closed_loop/{group}_standoff{standoff}_fold{fold}_seed{seed}.log",
+        f"logs/closed_loop/{JOB_KEY}.log",
     benchmark:
-        "results/benchmarks/closed_loop/{group}_standoff{standoff}_fold{fold}_seed{seed}.tsv"
+        f"results/benchmarks/closed_loop/{JOB_KEY}.tsv"
     conda:
         "../envs/topgrasp.yaml"
     params:

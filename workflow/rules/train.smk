@@ -7,14 +7,14 @@ rule train:
         views=cloud_files("results/views/{object}.npz"),
         grasps=cloud_files("results/grasps/{object}.parquet"),
     output:
-        model="results/models/{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}.model",
-        metrics="results/metrics/{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}.json",
-        history="results/metrics/{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}.npz",
-        scores="results/scores/{method}/{group}_standoff{standoff}_fold{fold}_seed{seed}.parquet",
+        model=f"results/models/{TRAINING_JOBS}.model",
+        metrics=f"results/metrics/{TRAINING_JOBS}.json",
+        history=f"results/metrics/{TRAINING_JOBS}.npz",
+        scores=f"results/scores/{TRAINING_JOBS}.parquet",
     log:
-        "logs/train/{method}_{group}_standoff{standoff}_fold{fold}_seed{seed}.log",
+        f"logs/train/{{method}}_{JOB_KEY}.log",
     benchmark:
-        "results/benchmarks/train/{method}_{group}_standoff{standoff}_fold{fold}_seed{seed}.tsv"
+        f"results/benchmarks/train/{{method}}_{JOB_KEY}.tsv"
     conda:
         "../envs/topgrasp.yaml"
     threads: config["training"]["threads"]

@@ -11,7 +11,7 @@ from topgrasp.config import load_config
 # Tests that share a run (a fixture that runs the DAG) go to one pytest-xdist worker, which
 # makes the run once: fixture -> group. Every other test goes to whichever worker is free, so
 # unit tests use the second core while a run's serial phases leave it idle.
-SHARED_RUNS = {"smoke_runs": "smoke", "user_run": "user-meshes"}
+SHARED_RUNS = {"smoke_runs": "smoke", "user_run": "user-meshes", "panda_run": "panda"}
 
 
 def pytest_collection_modifyitems(items):

@@ -18,6 +18,7 @@ from topgrasp.hand import Hand
 from topgrasp.hand_urdf import HandError, hand_digest, hand_files
 from topgrasp.predict import top_grasp
 from topgrasp.simulate import simulate_grasps
+from topgrasp.sources import list_objects
 
 PANDA = yaml.safe_load((ROOT / "config" / "hands" / "panda.yaml").read_text())["gripper"]
 
@@ -98,25 +99,37 @@ def test_a_urdf_without_its_meshes_is_refused_naming_the_mesh(tmp_path, client):
         Hand(client, gripper(urdf=str(tmp_path / "broken.urdf")))
 
 
+@pytest.fixture(scope="session")
+def panda_run(tmp_path_factory):
+    """The smoke config with the Panda's hand and one method (the hand is what is tested),
+    every stage through the report."""
+    folder = tmp_path_factory.mktemp("panda")
+    smoke = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
+    config = write_config(folder / "panda.yaml", gripper=PANDA,
+                          training={**smoke["training"], "methods": ["cnn"]})
+    snakemake(folder, "-j2", "all", configfile=config)
+    return folder
+
+
 @pytest.mark.slow
-def test_the_panda_hand_runs_end_to_end_and_labels_differ(tmp_path, smoke_runs):
-    """The smoke config with the Panda's hand (one method: the hand is what is tested):
-    every stage through the closed loop and `topgrasp predict`; its labels are another
-    hand's, the views and grasps the built-in run's."""
-    config = write_config(tmp_path / "panda.yaml", gripper=PANDA,
-                          training={**yaml.safe_load((ROOT / "config" / "smoke.yaml")
-                                                     .read_text())["training"],
-                                    "methods": ["cnn"]})
-    snakemake(tmp_path, "-j2", "all", configfile=config)
-    results, built_in = tmp_path / "results", smoke_runs[0] / "results"
+def test_the_panda_hand_runs_end_to_end_and_labels_differ(panda_run):
+    """Every stage through the closed loop and `topgrasp predict` with the Panda's hand; its
+    labels are another hand's: the built-in hand on the same grasps labels them otherwise."""
+    results = panda_run / "results"
     assert (results / "closed_loop_table.csv").is_file()
     assert (results / "execution_table.csv").is_file()
+    smoke = load_config(yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text()))
+    seeds = list_objects(smoke).set_index("object")["seed"]
     differ = 0
-    for path in sorted((built_in / "robustness").glob("*.parquet")):
-        ours = pd.read_parquet(results / "robustness" / path.name)
-        theirs = pd.read_parquet(path)
-        assert ours["grasp_id"].tolist() == theirs["grasp_id"].tolist()
-        differ += int(not ours["success"].equals(theirs["success"]))
+    for name in ["bottle_000", "mug"]:
+        grasps = pd.read_parquet(results / "grasps" / f"{name}.parquet")
+        panda = pd.read_parquet(results / "robustness" / f"{name}.parquet")
+        built_in = simulate_grasps(results / "meshes" / name / "object.urdf", grasps, smoke,
+                                   np.random.default_rng(int(seeds[name])),
+                                   progress=False, standoffs=smoke["training"]["standoffs"])
+        assert panda["grasp_id"].tolist() == built_in["grasp_id"].tolist()
+        differ += int(not panda[["success", "collision"]].equals(
+            built_in[["success", "collision"]]))
     assert differ > 0
     split = pd.read_csv(results / "dataset" / "split.csv")
     test = split[split["split"] == "test"].iloc[0]

@@ -30,6 +30,7 @@ from topgrasp import methods
         ({"gripper": {"urdf": "pybullet_data:pr2_gripper.urdf",
                       "finger_joints": ["left_gripper_joint", "right_gripper_joint"]}},
          "topgrasp closes prismatic fingers"),
+        ({"templates": {"extent": 0.05}}, "templates.extent 0.05 is narrower than gripper"),
     ],
 )
 def test_bad_config_fails_before_any_job_naming_the_key(tmp_path, overrides, named):

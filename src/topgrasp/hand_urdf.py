@@ -54,6 +54,15 @@ def hand_files(gripper: dict) -> list[Path]:
                             for mesh in _meshes(link, path)})
 
 
+def check_templates(config: dict) -> None:
+    """A template must show where both jaws close: templates.extent at least the opening."""
+    extent, opening = config["templates"]["extent"], config["gripper"]["max_opening"]
+    if extent < opening:
+        raise HandError(f"templates.extent {extent} is narrower than gripper.max_opening "
+                        f"{opening}: a template would not show where the jaws close (make it "
+                        f"about twice the opening)")
+
+
 def hand_digest(gripper: dict) -> str:
     """sha256 of the hand's files (names and bytes): the hand's part of what a trial's outcome
     depends on, beside the gripper settings."""

@@ -9,7 +9,7 @@ from snakemake.utils import Paramspace
 
 from topgrasp import methods, regimes
 from topgrasp.dataset import fold_parts, parts
-from topgrasp.hand_urdf import HandError, hand_digest
+from topgrasp.hand_urdf import HandError, check_templates, hand_digest
 from topgrasp.release import DATA_BLOCKS
 from topgrasp.train import JOB_SETTINGS, data_settings
 from topgrasp.sources import GROUPS, ConfigError, list_objects
@@ -26,6 +26,7 @@ try:
     METHODS = methods.configured(config["training"])
     # The hand's files: a param of the stages that simulate, so an edited URDF reruns them.
     HAND_DIGEST = hand_digest(config["gripper"])
+    check_templates(config)
 except (ConfigError, methods.MethodError, HandError) as error:
     raise WorkflowError(f"config error: {error}") from None
 

@@ -26,7 +26,7 @@ from topgrasp.grasps import POSE_COLUMNS, Grasp
 from topgrasp.predict import candidates, choose
 from topgrasp.render import load_mesh, make_scene, mesh_normals, render_views
 from topgrasp.simulate import OUTCOMES, GraspSimulator, Outcome
-from topgrasp.stage import Input, Output, Stage
+from topgrasp.stage import HAND_FILES, Input, Output, Stage
 from topgrasp.streams import RANDOM_STREAM, TRIAL_STREAM, VIEWPOINT_STREAM
 from topgrasp.tracking import Logged
 
@@ -40,6 +40,7 @@ STAGE = Stage({
     "models": Input("the job's model files", many=True),
     "meshes": Input("the mesh folders (results/meshes/{object}) of the group's objects",
                     many=True, optional=True),
+    "hand": HAND_FILES,
     "out": Output("closed-loop parquet"),
 })
 

@@ -33,7 +33,7 @@ from topgrasp.evaluate import score_file_sets
 from topgrasp.grasps import Grasp
 from topgrasp.hand_urdf import hand_digest
 from topgrasp.simulate import OUTCOMES, GraspSimulator, Outcome, perturb_pose, perturbations
-from topgrasp.stage import Input, Output, Stage
+from topgrasp.stage import HAND_FILES, Input, Output, Stage
 from topgrasp.streams import EXECUTION_STREAM, RANDOM_PICK_STREAM
 from topgrasp.tracking import Logged
 
@@ -51,6 +51,7 @@ STAGE = Stage({
     "meshes": Input("the mesh folders (results/meshes/{object}) of the group's objects",
                     many=True, optional=True),
     "grasps": Input("their grasps parquet files", many=True, optional=True),
+    "hand": HAND_FILES,
     "out": Output("executions parquet"),
 })
 

@@ -40,7 +40,7 @@ from topgrasp import io
 from topgrasp.collision import bounded_collision
 from topgrasp.grasps import Grasp, pose_arrays
 from topgrasp.hand import Hand
-from topgrasp.stage import MESH_FOLDER, Input, Output, Stage
+from topgrasp.stage import HAND_FILES, MESH_FOLDER, Input, Output, Stage
 from topgrasp.tracking import Logged
 
 
@@ -60,7 +60,7 @@ LABEL_COLUMNS = ("grasp_id", "trials", "valid", *OUTCOMES, "p")
 MAX_SWEEPS = 50  # getClosestPoints queries per approach sweep
 
 
-STAGE = Stage({"mesh": MESH_FOLDER, "grasps": Input("grasps parquet"),
+STAGE = Stage({"mesh": MESH_FOLDER, "grasps": Input("grasps parquet"), "hand": HAND_FILES,
                "out": Output("robustness parquet")})
 
 

@@ -50,6 +50,9 @@ class Stage:
 # A per-object stage (one with `write_empty`) takes its object's folder as `mesh`: cli.py
 # reads the folder's meta.json to see whether preprocessing rejected the object.
 MESH_FOLDER = Input("the object's folder from preprocess, results/meshes/{object}")
+# Read by the hand itself (topgrasp.hand_urdf), named so that Snakemake reruns on a change.
+HAND_FILES = Input("the hand's URDF and meshes (gripper.urdf; none for the built-in hand)",
+                   many=True, optional=True)
 
 
 def flag(name: str) -> str:

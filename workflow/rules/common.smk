@@ -9,7 +9,7 @@ from snakemake.utils import Paramspace
 
 from topgrasp import methods, regimes
 from topgrasp.dataset import fold_parts, parts
-from topgrasp.hand_urdf import HandError, check_templates, hand_digest
+from topgrasp.hand_urdf import HandError, check_templates, hand_files
 from topgrasp.release import DATA_BLOCKS
 from topgrasp.train import JOB_SETTINGS, data_settings
 from topgrasp.sources import GROUPS, ConfigError, list_objects
@@ -24,8 +24,13 @@ try:
     REGISTRY = methods.registry()
     # The methods to train: training.methods, or every installed one (topgrasp.methods).
     METHODS = methods.configured(config["training"])
-    # The hand's files: a param of the stages that simulate, so an edited URDF reruns them.
-    HAND_DIGEST = hand_digest(config["gripper"])
+    # A hand from a URDF: its files are inputs of the stages that simulate, so an edited URDF
+    # or mesh reruns them (none for the built-in hand, which is the package's own).
+    HAND_FILES = (
+        []
+        if config["gripper"]["urdf"] is None
+        else [str(path) for path in hand_files(config["gripper"])]
+    )
     check_templates(config)
 except (ConfigError, methods.MethodError, HandError) as error:
     raise WorkflowError(f"config error: {error}") from None

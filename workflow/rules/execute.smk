@@ -10,6 +10,7 @@ rule execute:
         scores=f"results/scores/{TRAINING_JOBS}.parquet",
         meshes=group_files("results/meshes/{object}"),
         grasps=group_files("results/grasps/{object}.parquet"),
+        hand=HAND_FILES,
     output:
         out=f"results/execution/{TRAINING_JOBS}.parquet",
     log:
@@ -22,7 +23,6 @@ rule execute:
         config=stage_config("gripper", "simulation", "execution"),
         seeds=group_field("seed"),
         store=TRIAL_STORE,
-        hand=HAND_DIGEST,
         wildcards=job_wildcards,
         files=stage_files,
     shell:
@@ -38,6 +38,7 @@ rule execute_references:
         test_index=fold_files("test", ".parquet"),
         meshes=group_files("results/meshes/{object}"),
         grasps=group_files("results/grasps/{object}.parquet"),
+        hand=HAND_FILES,
     output:
         out=f"results/execution/references/{FOLD_KEY}.parquet",
     log:
@@ -50,7 +51,6 @@ rule execute_references:
         config=stage_config("gripper", "simulation", "execution"),
         seeds=group_field("seed"),
         store=TRIAL_STORE,
-        hand=HAND_DIGEST,
         wildcards=job_wildcards,
         files=stage_files,
     shell:
@@ -68,6 +68,7 @@ rule closed_loop:
         split="results/dataset/split.csv",
         models=lambda w: expand(f"results/models/{TRAINING_JOBS}.model", method=METHODS, **w),
         meshes=group_files("results/meshes/{object}"),
+        hand=HAND_FILES,
     output:
         out=f"results/closed_loop/{JOB_KEY}.parquet",
     log:
@@ -88,7 +89,6 @@ rule closed_loop:
             "split",
         ),
         seeds=group_field("seed"),
-        hand=HAND_DIGEST,
         wildcards=job_wildcards,
         files=stage_files,
     shell:

@@ -2,6 +2,7 @@ rule simulate:
     input:
         mesh="results/meshes/{object}",
         grasps="results/grasps/{object}.parquet",
+        hand=HAND_FILES,
     output:
         out="results/robustness/{object}.parquet",
     log:
@@ -16,7 +17,6 @@ rule simulate:
         # Only the trained stand-offs' grasps are tried (the labels of one do not depend on
         # whether the other is simulated: topgrasp.simulate).
         standoffs=sorted(config["training"]["standoffs"]),
-        hand=HAND_DIGEST,
         wildcards=job_wildcards,
         files=stage_files,
     shell:

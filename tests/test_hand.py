@@ -101,12 +101,12 @@ def test_a_urdf_without_its_meshes_is_refused_naming_the_mesh(tmp_path, client):
 
 @pytest.fixture(scope="session")
 def panda_run(tmp_path_factory):
-    """The smoke config with the Panda's hand and one method (the hand is what is tested),
-    every stage through the report."""
+    """The smoke config with the Panda's hand and one method, the report's own (ranking: Fig.
+    6 is its), every stage through the report: the hand is what is tested."""
     folder = tmp_path_factory.mktemp("panda")
     smoke = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
     config = write_config(folder / "panda.yaml", gripper=PANDA,
-                          training={**smoke["training"], "methods": ["cnn"]})
+                          training={**smoke["training"], "methods": ["ranking"]})
     snakemake(folder, "-j2", "all", configfile=config)
     return folder
 
@@ -133,9 +133,9 @@ def test_the_panda_hand_runs_end_to_end_and_labels_differ(panda_run):
     assert differ > 0
     split = pd.read_csv(results / "dataset" / "split.csv")
     test = split[split["split"] == "test"].iloc[0]
-    model = results / "models" / "cnn" / f"{test['group']}_standoff0_fold0_seed0.model"
+    model = results / "models" / "ranking" / f"{test['group']}_standoff0_fold0_seed0.model"
     with np.load(results / "views" / f"{test['object']}.npz") as views:
         points = views["points"][views["view_offsets"][0]:views["view_offsets"][1]]
         pose = views["camera_poses"][0]
     result = top_grasp(*model_archive.load(model), points.astype(np.float64), pose)
-    assert result["method"] == "cnn" and np.isfinite(result["score"])
+    assert result["method"] == "ranking" and np.isfinite(result["score"])

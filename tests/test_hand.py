@@ -101,11 +101,13 @@ def test_a_urdf_without_its_meshes_is_refused_naming_the_mesh(tmp_path, client):
 
 @pytest.fixture(scope="session")
 def panda_run(tmp_path_factory):
-    """The smoke config with the Panda's hand and one method, the report's own (ranking: Fig.
-    6 is its), every stage through the report: the hand is what is tested."""
+    """The smoke config with the Panda's hand, four objects and one method, the report's own
+    (ranking: Fig. 6 is its), every stage through the report: the hand is what is tested."""
     folder = tmp_path_factory.mktemp("panda")
     smoke = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
+    # Four objects (the bottles, mug, duck): every stage, half the smoke run's data jobs.
     config = write_config(folder / "panda.yaml", gripper=PANDA,
+                          sources={"random_urdfs": 0, "named": ["mug", "duck"], "bottles": 2},
                           training={**smoke["training"], "methods": ["ranking"]})
     snakemake(folder, "-j2", "all", configfile=config)
     return folder
@@ -132,7 +134,7 @@ def test_the_panda_hand_runs_end_to_end_and_labels_differ(panda_run):
             built_in[["success", "collision"]]))
     assert differ > 0
     split = pd.read_csv(results / "dataset" / "split.csv")
-    test = split[split["split"] == "test"].iloc[0]
+    test = split[(split["split"] == "test") & (split["group"] == "bottles")].iloc[0]
     model = results / "models" / "ranking" / f"{test['group']}_standoff0_fold0_seed0.model"
     with np.load(results / "views" / f"{test['object']}.npz") as views:
         points = views["points"][views["view_offsets"][0]:views["view_offsets"][1]]

@@ -63,8 +63,8 @@ class CloudHypotheses:
 
     def by_view(self):
         """(ViewCloud, the row indices seen in it) for each view, in order of first row."""
-        keys, first, inverse = np.unique(self.view_of.astype(str), return_index=True,
-                                         return_inverse=True)
+        _, first, inverse = np.unique(self.view_of.astype(str), return_index=True,
+                                      return_inverse=True)
         for k in np.argsort(first):
             yield self.views[self.view_of[first[k]]], np.flatnonzero(inverse == k)
 

@@ -12,7 +12,6 @@ What a URDF must provide is checked here (the joints, by name) and in topgrasp.h
 geometry, once loaded); each error names the setting and the URDF."""
 
 import hashlib
-import math
 import tempfile
 import xml.etree.ElementTree as ElementTree
 from importlib import resources
@@ -183,22 +182,10 @@ def _mesh_file(name: str, path: Path, link: ElementTree.Element) -> Path:
     return mesh
 
 
-def _rotation(rpy) -> list[list[float]]:
-    """URDF's fixed-axis roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    (cr, sr), (cp, sp), (cy, sy) = ((math.cos(a), math.sin(a)) for a in rpy)
-    return [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr]]
-
-
 def _inverse(xyz, rpy) -> tuple[list[float], list[float]]:
-    """(xyz, rpy) of the inverse of the transform (xyz, rpy)."""
-    r = _rotation(rpy)
-    rt = [[r[j][i] for j in range(3)] for i in range(3)]
-    position = [-sum(rt[i][k] * xyz[k] for k in range(3)) for i in range(3)]
-    pitch = math.asin(max(-1.0, min(1.0, -rt[2][0])))
-    if abs(math.cos(pitch)) > 1e-9:
-        roll, yaw = math.atan2(rt[2][1], rt[2][2]), math.atan2(rt[1][0], rt[0][0])
-    else:  # gimbal lock: yaw folded into roll
-        roll, yaw = math.atan2(-rt[1][2], rt[1][1]), 0.0
-    return position, [roll, pitch, yaw]
+    """(xyz, rpy) of the inverse of the transform (xyz, rpy): pybullet's Euler angles are
+    URDF's roll, pitch, yaw about the fixed axes."""
+    import pybullet as p
+
+    position, quaternion = p.invertTransform(list(xyz), p.getQuaternionFromEuler(list(rpy)))
+    return list(position), list(p.getEulerFromQuaternion(quaternion))

@@ -11,7 +11,9 @@ meshes' paths made absolute: `HandUrdf` is a context manager giving that file's 
 What a URDF must provide is checked here (the joints, by name) and in topgrasp.hand (the
 geometry, once loaded); each error names the setting and the URDF."""
 
+import functools
 import hashlib
+import json
 import tempfile
 import xml.etree.ElementTree as ElementTree
 from importlib import resources
@@ -64,9 +66,15 @@ def check_templates(config: dict) -> None:
 
 def hand_digest(gripper: dict) -> str:
     """sha256 of the hand's files (names and bytes): the hand's part of what a trial's outcome
-    depends on, beside the gripper settings."""
+    depends on, beside the gripper settings. Read once a process (an execute job asks per
+    object)."""
+    return _files_digest(json.dumps(gripper, sort_keys=True))
+
+
+@functools.cache
+def _files_digest(gripper_json: str) -> str:
     digest = hashlib.sha256()
-    for path in hand_files(gripper):
+    for path in hand_files(json.loads(gripper_json)):
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()

@@ -10,6 +10,9 @@ sources:
 # given with --configfile is layered over this file, so study.yaml and paper.yaml set these
 # back to the schema's values.
 training:
+  # The paper's three, the training-free peer and one objective learned from the trials; the
+  # study (config/study.yaml) trains every installed method.
+  methods: [forest, cnn, ranking, antipodal, binomial]
   standoffs: [0]  # Table 5's stand-off; [0, 1] adds the second one's table
   # A budget that follows the data: each model of a job (the fold models and the final one)
   # gets 10 passes over its own training hypotheses (the schema's 1,500 steps are 27 to 41).

@@ -14,6 +14,7 @@ simulation:
   trials: 10
 # The schema's budget and both stand-offs (config.yaml's demonstration settings undone).
 training:
+  methods: null  # every installed method (config.yaml trains five)
   standoffs: [0, 1]
   classifier: {epochs: null}
   ranking: {epochs: null}

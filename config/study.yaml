@@ -12,6 +12,7 @@ sources:
 split:
   folds: 3
 training:
+  methods: null  # every installed method (config.yaml trains five)
   seeds: [0]
   standoffs: [0]
   # The schema's budget, 1,500 steps a model (config.yaml's demonstration budget undone).

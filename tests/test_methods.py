@@ -2,6 +2,10 @@
 ranking, LambdaRank's queries, each on hand-computed sets; all of them on the known-answer
 sets."""
 
+import dataclasses
+import sys
+import types
+
 import numpy as np
 import pytest
 import torch
@@ -208,3 +212,18 @@ def test_eq8_rate_in_passes_scales_with_the_data(config):
     settings["rate_passes"] = 0.5
     assert ranking.budget(settings, 6400)["rate"] == 50.0  # half a pass: 50 steps of 64
     assert ranking.budget(settings, 12800)["rate"] == 100.0
+
+
+@pytest.mark.parametrize("name", sorted(methods.RESERVED))
+def test_a_method_named_like_an_execution_folder_is_refused(monkeypatch, name):
+    module = types.ModuleType("topgrasp.methods.taken")
+    module.METHOD = dataclasses.replace(methods.get("forest"), name=name)
+    monkeypatch.setitem(sys.modules, "topgrasp.methods.taken", module)
+    monkeypatch.setattr(methods, "BUILTIN", ("taken",))
+    methods.registry.cache_clear()
+    try:
+        with pytest.raises(methods.MethodError, match=f"method name '{name}'.*is taken"):
+            methods.registry()
+    finally:
+        monkeypatch.undo()
+        methods.registry.cache_clear()

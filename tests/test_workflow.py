@@ -14,6 +14,10 @@ from conftest import RETRAINED_GROUP
 from helpers import ROOT, snakemake, write_config
 
 from topgrasp import methods
+from topgrasp.config import load_config_file
+
+# The methods the smoke run trains (config.yaml's training.methods, which smoke.yaml keeps).
+TRAINED = methods.configured(load_config_file(ROOT / "config" / "smoke.yaml")["training"])
 
 
 @pytest.mark.parametrize(
@@ -121,7 +125,7 @@ def test_smoke_run_logs_exactly_one_child_run_per_job(smoke_runs):
     assert "bottles/train/data_ratio" in sets.data.metrics
     assert [a.path for a in client.list_artifacts(sets.info.run_id)] == ["stats.csv"]
     # rules; methods x groups (stand-off 0 alone)
-    assert len(jobs) == 15 and jobs["train"] == jobs["execute"] == len(methods.registry()) * 4
+    assert len(jobs) == 15 and jobs["train"] == jobs["execute"] == len(TRAINED) * 4
     assert by_name["execute/ranking/small/0/0/0"].data.metrics["trials"] > 0
     assert "success_rate/random" in by_name["closed_loop/small/0/0/0"].data.metrics
     assert "executed/ranking/small/standoff0" in parents[0].data.metrics
@@ -182,7 +186,7 @@ def test_smoke_run_writes_table5_metrics_and_figures(smoke_runs):
                  "protocols.csv", "protocols.md", "summary.md"):
         assert (results / name).stat().st_size > 0, name
     wide = pd.read_csv(results / "methods_table.csv", index_col=0)
-    assert list(wide.index) == [m.label for m in methods.registry().values()] + [
+    assert list(wide.index) == [methods.get(m).label for m in TRAINED] + [
         "always negative"]
     table = pd.read_csv(results / "table5.csv", index_col=0)
     assert list(table.index) == [
@@ -288,7 +292,7 @@ def test_folds_rerun_split_onward_never_the_simulation_or_templates(smoke_runs):
     rerun = jobs_to_run(smoke_runs[0], split={"folds": 3})
     assert set(rerun) == {"split", "sets", "train", "evaluate", "execute",
                           "execute_references", "closed_loop", "report", "all"}
-    jobs = len(methods.registry()) * 4 * 3  # every installed method × groups × folds
+    jobs = len(TRAINED) * 4 * 3  # every trained method × groups × folds
     assert rerun["train"] == rerun["execute"] == jobs and rerun["closed_loop"] == 4 * 3
 
 
@@ -297,7 +301,7 @@ def test_training_label_flips_rerun_training_onward_never_binarize_or_sets(smoke
     config = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
     training = {**config["training"], "label_flips": {"rate": 0.1, "unit": "grasp"}}
     rerun = jobs_to_run(smoke_runs[0], training=training)
-    jobs = len(methods.registry()) * 4  # every installed method × groups
+    jobs = len(TRAINED) * 4  # every trained method × groups
     assert rerun == Counter({"train": jobs, "execute": jobs, "closed_loop": 4, "evaluate": 1,
                              "report": 1, "all": 1})
 
@@ -308,10 +312,10 @@ def test_ranking_learning_rate_reruns_only_its_methods_training_and_the_tables(s
     training = config["training"]
     training["ranking"] = {**training.get("ranking", {}), "lr": 0.005}
     rerun = jobs_to_run(smoke_runs[0], training=training)
-    # The methods that read the ranking block (ranking, and topn, which shares its settings),
-    # times groups (stand-off 0 alone).
-    readers = [m for m in methods.registry().values() if "ranking" in m.config]
-    assert [m.name for m in readers] == ["ranking", "topn"]
+    # The trained methods that read the ranking block (ranking; topn and the soft and BCE
+    # variants share it but the smoke run does not train them), times groups (stand-off 0).
+    readers = [m for m in TRAINED if "ranking" in methods.get(m).config]
+    assert readers == ["ranking"]
     # Their executions rerun too, never another method's.
     # (The closed loop of each group and stand-off runs every model of it.)
     assert rerun == Counter({"train": len(readers) * 4, "execute": len(readers) * 4,
@@ -361,7 +365,7 @@ def test_decision_diagnostics_come_from_the_kept_scores_alone(smoke_runs):
 @pytest.mark.slow
 def test_execution_trials_rerun_execute_and_report_never_training(smoke_runs):
     rerun = jobs_to_run(smoke_runs[0], execution={"trials": 4})
-    jobs = len(methods.registry()) * 4
+    jobs = len(TRAINED) * 4
     assert rerun == Counter({"execute": jobs, "execute_references": 4, "closed_loop": 4,
                              "report": 1, "all": 1})
 
@@ -424,7 +428,7 @@ def test_same_seed_gives_the_same_models_and_tables(smoke_runs):
     first, second = smoke_runs
     scores = sorted(p.relative_to(first) for p in first.glob("results/scores/*/*.parquet"))
     retrained = [p for p in scores if p.name.startswith(f"{RETRAINED_GROUP}_")]
-    assert len(scores) == len(methods.registry()) * 4 and len(retrained) * 4 == len(scores)
+    assert len(scores) == len(TRAINED) * 4 and len(retrained) * 4 == len(scores)
     for relative in scores:
         # The copy kept the first run's times: the retrained ones are newer, to the same bytes.
         newer = (second / relative).stat().st_mtime > (first / relative).stat().st_mtime

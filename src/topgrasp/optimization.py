@@ -1,8 +1,10 @@
 """Training loops for the CNN, one per objective, all on one skeleton (`_train`): Adam,
 `steps` optimizer steps, each step's loss and gradient computed by the objective.
 
-- `train_classifier`: the CNN baseline, binary cross-entropy on uniform mini-batches;
-- `train_eq7`: the ranking CNN, Eq. 7 on mini-batches drawn by `top1.TopRankSampler`;
+- `train_classifier`: the CNN baseline, binary cross-entropy on uniform mini-batches (or the
+  binomial likelihood of the trials, the `binomial` method);
+- `train_eq7`: the ranking CNN, Eq. 7 on mini-batches drawn by `top1.TopRankSampler` (with a
+  soft choice of the best positive, or a cross-entropy term: `soft_ranking`, `ranking_bce`);
 - `train_eq6_dense`, `train_eq6_naive`: the paper's comparisons (Sec. V), Eq. 6 on every
   hypothesis or on naive set batches; `train_ranking` picks one of the three by sampler name;
 - `train_listnet`: ListNet's listwise top-1 cross-entropy on batches of whole sets.
@@ -67,11 +69,22 @@ def _train(model: torch.nn.Module, steps: int, name: str, step: Callable, lr: fl
 def train_classifier(model: torch.nn.Module, x, y, steps: int, batch_size: int = 64,
                      lr: float = 1e-3, weight_decay: float = 1e-4, seed: int = 0,
                      device="cpu", log: Callable | None = None,
-                     log_every: int | None = None) -> dict:
+                     log_every: int | None = None, trials=None) -> dict:
     """The CNN baseline: BCE with logits on targets (y + 1) / 2, uniform mini-batches (a fresh
-    seeded permutation of all hypotheses per epoch), Adam. Returns {"loss": [per step]}."""
+    seeded permutation of all hypotheses per epoch), Adam. Returns {"loss": [per step]}.
+
+    `trials` = (successes, valid) per hypothesis (the `binomial` method): the binomial
+    likelihood of the successes instead, a logistic model of the grasp's quality q: BCE on
+    targets successes / valid weighted by valid, its mean per valid trial of the batch (a
+    hypothesis without a valid trial adds nothing)."""
     rng = np.random.default_rng(seed)
-    target = torch.as_tensor((np.asarray(y) + 1) / 2, dtype=torch.float32)
+    if trials is None:
+        target, weight = torch.as_tensor((np.asarray(y) + 1) / 2, dtype=torch.float32), None
+    else:
+        successes, valid = (np.asarray(a, dtype=np.float64) for a in trials)
+        target = torch.as_tensor(np.divide(successes, valid, out=np.zeros_like(valid),
+                                           where=valid > 0), dtype=torch.float32)
+        weight = torch.as_tensor(valid, dtype=torch.float32)
     n, queue = len(target), np.array([], dtype=np.int64)
 
     def step(k, device):
@@ -80,28 +93,41 @@ def train_classifier(model: torch.nn.Module, x, y, steps: int, batch_size: int =
             queue = np.concatenate([queue, rng.permutation(n)])
         idx, queue = np.sort(queue[:batch_size]), queue[batch_size:]
         logits = model(batch(x, idx, device))
-        loss = nnf.binary_cross_entropy_with_logits(logits, target[idx].to(device))
+        if weight is None:
+            loss = nnf.binary_cross_entropy_with_logits(logits, target[idx].to(device))
+        else:
+            w = weight[idx].to(device)
+            loss = nnf.binary_cross_entropy_with_logits(
+                logits, target[idx].to(device), weight=w, reduction="sum") / w.sum().clamp(min=1)
         loss.backward()
         return {"loss": loss.item()}
 
-    return _train(model, steps, "cnn", step, lr, weight_decay, seed, device, log, log_every)
+    name = "cnn" if trials is None else "cnn (trials)"
+    return _train(model, steps, name, step, lr, weight_decay, seed, device, log, log_every)
 
 
 def train_eq7(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: int = 64,
               lr: float = 1e-3, weight_decay: float = 1e-4, offset: float = 5.0,
               rate: float = 50.0, seed: int = 0, device="cpu", log: Callable | None = None,
-              log_every: int | None = None, top_n: int = 1) -> dict:
+              log_every: int | None = None, top_n: int = 1, temperature: float | None = None,
+              bce_weight: float = 0.0) -> dict:
     """The ranking CNN as the paper trains it: Eq. 7 on mini-batches of `batch_size` drawn by
-    `TopRankSampler` (offset o, rate b of Eq. 8); `top_n` > 1: its top-n generalisation (see
-    TopRankSampler). History per step: "loss", "min_updates", "max_updates" (Fig. 6) and
+    `TopRankSampler` (offset o, rate b of Eq. 8); `top_n` > 1: its top-n generalisation,
+    `temperature`: the best positive chosen softly (see TopRankSampler); `bce_weight` w > 0
+    adds w × the CNN baseline's cross-entropy on the batch's labels (the `ranking_bce`
+    method). History per step: "loss", "min_updates", "max_updates" (Fig. 6) and
     "staleness_share", the share of the sampling weight that Eq. 8's staleness held when the
     step's batch was drawn."""
-    state = TopRankSampler(set_id, y, batch_size, offset, rate, seed, top_n)
+    state = TopRankSampler(set_id, y, batch_size, offset, rate, seed, top_n, temperature)
+    target = torch.as_tensor((np.asarray(y) + 1) / 2, dtype=torch.float32)
 
     def step(k, device):
         idx = state.sample()
         scores = model(batch(x, idx, device))
         total = eq7_loss(scores, idx, state)
+        if bce_weight:
+            total = total + bce_weight * nnf.binary_cross_entropy_with_logits(
+                scores, target[idx].to(device), reduction="sum")
         (total / len(idx)).backward()
         # Feed back this step's predictions (made before the step), as in Fig. 3.
         state.update(idx, scores, k)
@@ -110,6 +136,8 @@ def train_eq7(model: torch.nn.Module, x, set_id, y, steps: int, batch_size: int 
                 "staleness_share": state.drawn_staleness_share}
 
     name = "ranking (paper)" if top_n == 1 else f"top-{top_n} ranking"
+    name += " (soft)" if temperature is not None else ""
+    name += " + BCE" if bce_weight else ""
     return _train(model, steps, name, step, lr, weight_decay, seed, device, log, log_every)
 
 

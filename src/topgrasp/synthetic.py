@@ -77,8 +77,9 @@ def study_like_sets(scenario: str, objects: int, seed: int = 0, views: int = 16,
     """Hypothesis sets shaped like the study's, for the positive control (experiments/):
     `objects` objects of `views` sets of `per_set` templates 3×size×size each. Returns the
     templates (N, 3, size, size) float16 and an index like the sets stage's (object, set,
-    grasp_id_0, y0, p0: labels and robustness of stand-off 0; and `kind`, what a row is),
-    row for row.
+    grasp_id_0, y0, p0: labels and robustness of stand-off 0; successes0 and valid0, its
+    trial counts, for the methods that read the trials; and `kind`, what a row is), row for
+    row.
 
     - "lookalike", "lookalike_plain" (the paper's case, Sec. IV): a share `no_positive` of
       the sets hold no positive and show two look-alike negatives; every other set holds an
@@ -128,12 +129,15 @@ def study_like_sets(scenario: str, objects: int, seed: int = 0, views: int = 16,
     else:
         raise ValueError(f"unknown scenario {scenario!r}: lookalike, lookalike_plain or "
                          "trials")
+    valid = np.full(n, 5)  # 5 trials a grasp, all valid; exact labels: all or none succeed
+    successes = np.where(y > 0, 5, 0) if scenario != "trials" else np.rint(p * 5).astype(int)
     names = [f"synthetic_{k:03d}" for k in range(objects)]
     obj = np.repeat(names, views * per_set)
     view = np.repeat(np.tile(np.arange(views), objects), per_set)
     index = pd.DataFrame({"object": obj, "set": [f"{o}/{v}" for o, v in zip(obj, view,
                                                                               strict=True)],
                           "grasp_id_0": np.tile(np.arange(views * per_set), objects),
-                          "y0": y, "p0": p, "kind": kind})
+                          "y0": y, "p0": p, "successes0": successes, "valid0": valid,
+                          "kind": kind})
     shuffle = rng.permutation(n)  # rows of a set are not contiguous, as in the real sets
     return x[shuffle].astype(np.float16), index.iloc[shuffle].reset_index(drop=True)

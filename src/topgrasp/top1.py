@@ -106,7 +106,7 @@ def segment_nth(values: np.ndarray, rows: np.ndarray, offsets: np.ndarray,
 class Eq7Terms:
     """Which Eq. 7 terms hypotheses carry (masks) and their sets' margins, for rows `idx`."""
 
-    pair_pos: np.ndarray  # l(t+ - F): the best positive of an I+- set
+    pair_pos: np.ndarray  # l(t+ - F): the best positive of an I+- set (or a soft weight)
     calib_pos: np.ndarray  # l(1 - F): the best positive of any set with a positive (I+-, I+)
     pair_neg: np.ndarray  # l(t- + F): the best negative of an I+- set
     calib_neg: np.ndarray  # l(1 + F): every negative (all of I-, I+- included)
@@ -115,13 +115,16 @@ class Eq7Terms:
 
 
 def eq7_terms(idx: np.ndarray, state: "TopRankSampler") -> Eq7Terms:
-    """The Eq. 7 terms of rows `idx` under the state's current estimates of the set maxima."""
+    """The Eq. 7 terms of rows `idx` under the state's current estimates of the set maxima;
+    with the state's `temperature`, the positives' terms weighted by its `soft_weight`."""
     s = state.sets.of_row[idx]
     best_pos = state.best_pos[s] == idx  # best_pos holds a positive's row, or -1
     best_neg = state.best_neg[s] == idx
     has_pos, has_neg = state.best_pos[s] >= 0, state.best_neg[s] >= 0
+    if state.temperature is not None:
+        best_pos = state.soft_weight[idx]
     return Eq7Terms(
-        pair_pos=best_pos & has_neg,
+        pair_pos=best_pos * has_neg,
         calib_pos=best_pos,
         pair_neg=best_neg & has_pos,
         calib_neg=state.y[idx] < 0,
@@ -188,13 +191,22 @@ class TopRankSampler:
     `top_n` > 1 generalises Eq. 6/7 from the best positive to the n best (the paper's future
     work, the `topn` method): a set's "best positive" (`best_pos`, `max_pos`) is then its
     min(n, P)-th highest-scoring positive, which must beat the best negative by the margin
-    and carries the calibration term l(1 - F); n = 1 is Eq. 7 itself."""
+    and carries the calibration term l(1 - F); n = 1 is Eq. 7 itself.
+
+    `temperature` T (the `soft_ranking` method) chooses the best positive softly: every
+    positive of a set carries the best positive's terms, weighted by `soft_weight`, the
+    softmax of the last known predictions F / T over the set's positives (a constant in the
+    gradient, as the margins are); T → 0 is Eq. 7's hard choice."""
 
     def __init__(self, set_id, y, batch_size: int = 64, offset: float = 5.0, rate: float = 50.0,
-                 seed: int = 0, top_n: int = 1):
+                 seed: int = 0, top_n: int = 1, temperature: float | None = None):
+        if temperature is not None and (top_n != 1 or temperature <= 0):
+            raise ValueError("a soft choice of the best positive needs top_n 1 and a "
+                             f"temperature > 0, not {temperature}")
         self.y = np.asarray(y).astype(np.int8)
         self.sets = SetIndex(set_id)
         self.batch_size, self.offset, self.rate, self.top_n = batch_size, offset, rate, top_n
+        self.temperature = temperature
         self.rng = np.random.default_rng(seed)
         n, s = len(self.y), self.sets.n_sets
         self.pred = np.zeros(n)
@@ -203,6 +215,7 @@ class TopRankSampler:
         self.error = np.zeros(n)
         self.max_pos, self.max_neg = np.full(s, -np.inf), np.full(s, -np.inf)
         self.best_pos, self.best_neg = np.full(s, -1), np.full(s, -1)
+        self.soft_weight = np.zeros(n)  # with a temperature: each positive's share
         self.iteration = 0
         self.count_history: list[tuple[int, int, int]] = []
         self.drawn_staleness_share = float("nan")  # set by each sample()
@@ -232,6 +245,12 @@ class TopRankSampler:
             np.where(positive, pred, -np.inf), rows, offsets, self.top_n)
         self.max_neg[sets], self.best_neg[sets] = segment_max(
             np.where(positive, -np.inf, pred), rows, offsets)
+        if self.temperature is not None:
+            sizes = np.diff(np.append(offsets, len(rows)))
+            top = np.repeat(self.max_pos[sets], sizes)
+            e = np.exp(np.where(positive, pred - top, -np.inf) / self.temperature)
+            total = np.repeat(np.add.reduceat(e, offsets), sizes)
+            self.soft_weight[rows] = np.divide(e, total, out=np.zeros_like(e), where=total > 0)
         self.error[rows] = eq7_per_hypothesis(pred, eq7_terms(rows, self))
 
     def log_staleness(self) -> np.ndarray:

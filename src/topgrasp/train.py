@@ -34,8 +34,14 @@ class Split:
         templates_paths, index_paths = np.atleast_1d(templates_paths, index_paths)
         columns = {"object": "object", "view": "view", "set": "set",
                    f"grasp_id_{standoff}": "grasp_id", f"y{standoff}": "y", f"p{standoff}": "p"}
-        indexes = [pd.read_parquet(path).reindex(columns=list(columns)).rename(columns=columns)
-                   for path in index_paths]
+        # Trial counts, where an index has them (topgrasp.synthetic's; the pipeline's come
+        # from the robustness files, attach_trials).
+        trial_columns = {f"successes{standoff}": "successes", f"valid{standoff}": "valid"}
+        indexes = [pd.read_parquet(path) for path in index_paths]
+        if all(set(trial_columns) <= set(index) for index in indexes):
+            columns.update(trial_columns)
+        indexes = [index.reindex(columns=list(columns)).rename(columns=columns)
+                   for index in indexes]
         arrays = [np.load(path, mmap_mode="r") for path in templates_paths]
         if len(arrays) > 1:  # several folds: one array in memory (empty parts are 3×1×1)
             arrays = [np.concatenate([a for a in arrays if len(a)] or arrays[:1])]
@@ -59,6 +65,32 @@ class Split:
         self.y = self.rows["y"].to_numpy()
         self.clouds = None  # CloudHypotheses of the rows, for a method that reads the cloud
 
+    def attach_trials(self, robustness_paths) -> None:
+        """Each row's trial counts (columns successes, valid) from the robustness files of its
+        objects (one per object, named {object}.parquet: topgrasp.simulate's grasp_id, valid
+        and p), for a method that learns from the trials."""
+        tables = [pd.read_parquet(path, columns=["grasp_id", "valid", "p"])
+                  .assign(object=Path(path).stem) for path in robustness_paths]
+        counts = pd.concat(tables, ignore_index=True) if tables else pd.DataFrame(
+            columns=["object", "grasp_id", "valid", "p"])
+        counts["successes"] = np.rint(counts["p"].fillna(0) * counts["valid"])
+        rows = self.rows.drop(columns=["successes", "valid"], errors="ignore").merge(
+            counts[["object", "grasp_id", "successes", "valid"]], how="left",
+            on=["object", "grasp_id"], validate="many_to_one")
+        missing = sorted(set(rows.loc[rows["valid"].isna(), "object"]))
+        if missing:
+            raise ValueError(f"no trial counts for grasps of the objects {missing} (their "
+                             "robustness files are not among the job's inputs)")
+        self.rows = rows
+
+    def trials(self) -> tuple[np.ndarray, np.ndarray]:
+        """(successes, valid) per row, for a method that learns from the trials; a flipped
+        row's successes are its failures (flip)."""
+        if "valid" not in self.rows or self.rows["valid"].isna().any():
+            raise ValueError("this training input carries no trial counts (successes, valid): "
+                             "a method that reads the trials needs them (Split.attach_trials)")
+        return self.rows["successes"].to_numpy(float), self.rows["valid"].to_numpy(float)
+
     def batch(self, rows=None):
         """What a method scores for `rows` (all, in order, when None): the templates in
         memory, or the rows' CloudHypotheses where the split has them (`clouds`)."""
@@ -74,6 +106,9 @@ class Split:
         `rows` (column flipped)."""
         self.y = np.where(flipped, -self.y, self.y)
         self.rows = self.rows.assign(y=self.y, flipped=flipped)
+        if "valid" in self.rows:  # the trials flip with the label: successes become failures
+            self.rows["successes"] = np.where(flipped, self.rows["valid"] - self.rows["successes"],
+                                              self.rows["successes"])
 
     def subset(self, rows: np.ndarray) -> "Split":
         """The hypotheses `rows` (in order), their templates read into memory."""
@@ -205,6 +240,8 @@ STAGE = Stage(live=True, files={
                    optional=True),
     "grasps": Input("the group's grasps (Parquet), in the same order", many=True,
                     optional=True),
+    "robustness": Input("the group's robustness (Parquet), for a method that reads the trials",
+                        many=True, optional=True),
     "model": Output("model file"),
     "metrics": Output("metrics JSON", artifact=True),
     "history": Output("training history (.npz)"),
@@ -246,6 +283,8 @@ def run(args) -> tracking.Logged:
         for split in (train, test):
             split.clouds = CloudHypotheses.from_files(split.rows, args.views, args.grasps,
                                                       settings)
+    if method.reads_trials:  # the training objects' trials (the test ones are only scored)
+        train.attach_trials(args.robustness)
     flips = training["label_flips"]  # the training labels only, never the test ones
     train.flip(flipped_rows(train.rows, flips["rate"], flips["unit"], args.config["seed"]))
     result = train_and_score(method, args.group, args.standoff, args.seed, train, test,

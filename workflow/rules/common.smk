@@ -81,10 +81,13 @@ def group_files(pattern):
     return lambda wildcards: expand(pattern, object=group_objects(wildcards.group))
 
 
-def cloud_files(pattern):
-    """group_files(pattern) for a training job whose method reads the cloud, else none."""
+def reader_files(reads, pattern):
+    """group_files(pattern) for a training job whose method `reads` ("cloud": the views and
+    grasps; "trials": the robustness files), else none."""
     files = group_files(pattern)
-    return lambda wildcards: files(wildcards) if REGISTRY[wildcards.method].reads_cloud else []
+    return lambda wildcards: (
+        files(wildcards) if getattr(REGISTRY[wildcards.method], f"reads_{reads}") else []
+    )
 
 
 def group_field(field):

@@ -45,8 +45,9 @@ use rule train as regime_train with:
         train_index=fold_files("train", ".parquet", SETS_DIR),
         test_templates=fold_files("test", ".npy", SETS_DIR),
         test_index=fold_files("test", ".parquet", SETS_DIR),
-        views=cloud_files("results/views/{object}.npz"),
-        grasps=cloud_files("results/grasps/{object}.parquet"),
+        views=reader_files("cloud", "results/views/{object}.npz"),
+        grasps=reader_files("cloud", "results/grasps/{object}.parquet"),
+        robustness=reader_files("trials", "results/robustness/{object}.parquet"),
     output:
         model=f"results/{REGIME_DIR}/models/{TRAINING_JOBS}.model",
         metrics=f"results/{REGIME_DIR}/metrics/{TRAINING_JOBS}.json",

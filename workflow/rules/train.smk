@@ -4,8 +4,9 @@ rule train:
         train_index=fold_files("train", ".parquet"),
         test_templates=fold_files("test", ".npy"),
         test_index=fold_files("test", ".parquet"),
-        views=cloud_files("results/views/{object}.npz"),
-        grasps=cloud_files("results/grasps/{object}.parquet"),
+        views=reader_files("cloud", "results/views/{object}.npz"),
+        grasps=reader_files("cloud", "results/grasps/{object}.parquet"),
+        robustness=reader_files("trials", "results/robustness/{object}.parquet"),
     output:
         model=f"results/models/{TRAINING_JOBS}.model",
         metrics=f"results/metrics/{TRAINING_JOBS}.json",

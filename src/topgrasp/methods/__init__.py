@@ -21,8 +21,12 @@ from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import Any
 
-BUILTIN = ("forest", "cnn", "ranking", "listnet", "lambdarank", "topn", "antipodal")
+BUILTIN = ("forest", "cnn", "ranking", "listnet", "lambdarank", "topn", "antipodal", "binomial",
+           "soft_ranking", "ranking_bce")
 ENTRY_POINT_GROUP = "topgrasp.methods"
+# Names a method's files may not take: folders beside the methods' own in results/execution/.
+RESERVED = {"references": "the oracle and random picks' executions",
+            "trials": "the store of executed grasps (results/execution/trials)"}
 # Table 5's rows (paper Sec. VI): OURS against the better of its baselines.
 OURS, BASELINES = "ranking", ("forest", "cnn")
 
@@ -63,7 +67,11 @@ class Method:
     its `fit` gets the same train.Split, whose `cloud_batch()` it may read, and its kind's
     `score` gets topgrasp.clouds.CloudHypotheses (each hypothesis's view cloud and normals,
     camera, hand pose, and the config's gripper and mesh blocks) where every other
-    method's gets templates, in training, evaluation and `topgrasp predict` alike."""
+    method's gets templates, in training, evaluation and `topgrasp predict` alike.
+
+    `reads_trials`: the method learns from each training hypothesis's trials, not only its
+    label: its training job reads the group's robustness files (successes out of valid
+    trials per grasp), which its `fit` gets as `data.trials()`; it scores templates."""
 
     name: str
     label: str
@@ -73,6 +81,7 @@ class Method:
     natural_threshold: float | None = None
     settings: dict | None = None
     reads_cloud: bool = False
+    reads_trials: bool = False
 
     def __post_init__(self):
         if self.settings is not None and self.name not in self.config:
@@ -100,6 +109,9 @@ def registry() -> dict[str, Method]:
         if not re.fullmatch(r"[a-z][a-z0-9_]*", method.name):
             raise MethodError(f"method name {method.name!r} (module {module.__name__}) must be "
                               "lower-case letters, digits and _")
+        if method.name in RESERVED:
+            raise MethodError(f"method name {method.name!r} (module {module.__name__}) is taken: "
+                              f"{RESERVED[method.name]}")
         if method.name in methods:
             raise MethodError(f"two modules define the method {method.name!r}")
         methods[method.name] = method

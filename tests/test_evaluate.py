@@ -3,6 +3,7 @@ import pandas as pd
 import pytest
 
 from topgrasp import intervals
+from topgrasp.comparisons import TOO_FEW
 from topgrasp.evaluate import (
     choose_threshold,
     correct_sets,
@@ -15,7 +16,14 @@ from topgrasp.evaluate import (
     top1_accuracy,
 )
 from topgrasp.methods.forest import ProbeForest
-from topgrasp.tables import markdown, metrics_table, protocols_table, table5
+from topgrasp.tables import (
+    markdown,
+    metrics_table,
+    peer_differences,
+    peers_table,
+    protocols_table,
+    table5,
+)
 
 # Three sets: 0 has its positive on top, 1 has no positive, 2 has a negative on top of a
 # positive (never correct: predicted positive is wrong, predicted negative misses a positive).
@@ -436,3 +444,32 @@ def test_partitions_name_their_interval_and_average_into_the_metric():
     assert (differences["interval"] == "bootstrap over objects and 2 partitions").all()
     cnn = differences.set_index(["protocol", "comparator"]).loc[("cross-validated", "cnn")]
     assert cnn.difference == pytest.approx(0.25) and cnn.low < 0.25 < cnn.high
+
+
+def test_peers_are_every_method_against_the_cnn_paired_with_a_verdict(config):
+    # Six test objects, two sets each: the CNN picks well in half of them, the antipodal
+    # planner in all, the forest as the CNN; references are never a peer.
+    rows = []
+    for k in range(6):
+        for view in range(2):
+            for method, value in (("cnn", float(k % 2)), ("antipodal", 1.0),
+                                  ("forest", float(k % 2)), ("oracle", 1.0)):
+                rows.append({"group": "small", "standoff": 0, "method": method,
+                             "seed": -1 if method == "oracle" else 0, "fold": 0,
+                             "object": f"o{k}", "set": f"o{k}/{view}", "success_rate": value})
+    executed = pd.DataFrame(rows)
+    few = executed[executed["object"].isin(["o0", "o1"])].assign(group="large")
+    settings = {**config["evaluation"], "bootstrap": 400}
+    found = peer_differences({"executed success": pd.concat([executed, few])}, settings, 0)
+    small = found[found["group"] == "small"].set_index("method")
+    assert list(small.index) == ["forest", "antipodal"] and (small["against"] == "cnn").all()
+    assert small.loc["antipodal", "difference"] == pytest.approx(0.5)
+    assert small.loc["antipodal", "low"] > 0 and small.loc["antipodal", "verdict"] == "better"
+    assert small.loc["forest", ["difference", "low", "high"]].tolist() == [0, 0, 0]
+    large = found[found["group"] == "large"].set_index("method")
+    assert large["low"].isna().all() and (large["verdict"] == TOO_FEW).all()
+    table = peers_table(found, 0, "executed success")
+    assert table.loc["Antipodal", "Small"].startswith("+0.50 [") and table.loc[
+        "Antipodal", "Small"].endswith("better")
+    assert table.loc["Forest", "Large"] == f"+0.00 ({TOO_FEW})"
+    assert table.loc["Forest", "Bottles"] == "n/a"

@@ -37,6 +37,8 @@ from topgrasp.tables import (  # noqa: E402
     markdown,
     methods_table,
     metrics_table,
+    peer_differences,
+    peers_table,
     protocols_table,
     rank_agreement,
     table5,
@@ -130,6 +132,7 @@ STAGE = Stage(live=True, files={
                             many=True),
     "executions": Input("the execute stage's files", many=True),
     "closed_loop": Input("the closed_loop stage's files", many=True),
+    "sets": Input("results/evaluation/sets.parquet (per-set rows, for the peers table)"),
     "table5_csv": Output("Table 5 as CSV, in the order of --standoffs", many=True,
                          artifact=True),
     "table5_md": Output("the same as Markdown", many=True, artifact=True),
@@ -153,6 +156,10 @@ STAGE = Stage(live=True, files={
     "closed_loop_table_csv": Output("their success rate per method and group, per stand-off "
                                     "(CSV)", artifact=True),
     "closed_loop_table_md": Output("the same as Markdown", artifact=True),
+    "peers_csv": Output("every method − the CNN on top-1, executed and closed-loop success, "
+                        "paired (CSV)", artifact=True),
+    "peers_md": Output("the same as Markdown, a table per metric, first stand-off",
+                       artifact=True),
     "summary_md": Output("every table above on one page, headed by the run's config, commit, "
                          "time and machine (Markdown)", artifact=True),
 })
@@ -199,16 +206,32 @@ def run(args) -> Logged:
         with np.load(path) as data:
             histories[group.capitalize()] = {k: data[k] for k in data.files}
     draw_fig6(histories, Path(args.fig6))
-    execution = report_execution(args, summary)
-    closed = write_executions(args, args.closed_loop, args.closed_loop_csv,
-                              args.closed_loop_table_csv, args.closed_loop_table_md,
-                              "the closed loop's grasp (unseen views, topgrasp predict)",
-                              summary)
+    execution, executed_rows = report_execution(args, summary)
+    closed, closed_rows = write_executions(
+        args, args.closed_loop, args.closed_loop_csv, args.closed_loop_table_csv,
+        args.closed_loop_table_md, "the closed loop's grasp (unseen views, topgrasp predict)",
+        summary)
+    sets = pd.read_parquet(args.sets)
+    write_peers(args, {"top-1": sets[sets["split"] == "test"],
+                       "executed success": executed_rows, "closed-loop success": closed_rows})
     write_summary(args)
     rates = {f"{prefix}/{r.method}/{r.group}/standoff{r.standoff}": r.value
              for prefix, rows in (("executed", execution), ("closed_loop", closed))
              for r in rows.itertuples() if r.metric == "success_rate"}
     return Logged(parent_metrics=rates)
+
+
+def write_peers(args, rows: dict) -> None:
+    """results/peers.{csv,md}: every method against the CNN, paired, per metric and group
+    (tables.peer_differences); the Markdown at the first stand-off."""
+    differences = peer_differences(rows, args.config["evaluation"], args.config["seed"])
+    io.write_csv(args.peers_csv, differences)
+    standoff = args.standoffs[0]
+    io.write_text(args.peers_md, "\n".join(
+        markdown(peers_table(differences, standoff, metric),
+                 f"Each method − CNN, {metric} [95% interval over test objects, paired], its "
+                 f"verdict at ±{args.config['evaluation']['margin']:g}, stand-off {standoff}")
+        for metric in rows))
 
 
 def write_summary(args) -> None:
@@ -220,13 +243,14 @@ def write_summary(args) -> None:
         "Table 5": args.table5_md, "Every method": [args.methods_md],
         "Metrics": [args.metrics_md], "Threshold protocols": [args.protocols_md],
         "The executed pick": [args.execution_table_md],
-        "The closed loop": [args.closed_loop_table_md]})
+        "The closed loop": [args.closed_loop_table_md],
+        "Against the CNN": [args.peers_md]})
 
 
-def report_execution(args, summary: pd.DataFrame) -> pd.DataFrame:
+def report_execution(args, summary: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     """execution.csv, the execution table of every stand-off with its rank agreement, and
-    the interval figure of the first; returns the execution summary."""
-    executed = write_executions(args, args.executions, args.execution_csv,
+    the interval figure of the first; returns the execution summary and rows."""
+    executed, rows = write_executions(args, args.executions, args.execution_csv,
                                 args.execution_table_csv, args.execution_table_md,
                                 "the executed pick", summary)
     standoff = args.standoffs[0]
@@ -234,14 +258,14 @@ def report_execution(args, summary: pd.DataFrame) -> pd.DataFrame:
     draw_intervals(executed, standoff, Path(args.execution_intervals), shown,
                    "success_rate", "executed success rate (95% interval)",
                    "Success of the executed pick")
-    return executed
+    return executed, rows
 
 
 def write_executions(args, paths, csv, table_csv, table_md, what: str,
                      summary: pd.DataFrame) -> pd.DataFrame:
     """All `paths` (execute or closed_loop files) as one CSV, and per stand-off the table of
     their success rates with the rank agreement against label top-1; returns their
-    summary."""
+    summary and the rows."""
     executions = pd.concat([pd.read_parquet(path) for path in paths], ignore_index=True)
     io.write_csv(csv, executions)
     executed = execution_summary(executions, args.config["evaluation"], args.config["seed"])
@@ -257,4 +281,4 @@ def write_executions(args, paths, csv, table_csv, table_md, what: str,
     io.write_csv(table_csv, pd.concat(frames, ignore_index=True))
     io.write_text(table_md, "\n".join(text))
     print("\n".join(text))
-    return executed
+    return executed, executions

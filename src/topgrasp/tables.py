@@ -1,5 +1,5 @@
 """The tables of the report, as strings: Table 5, the methods and metrics tables, the
-execution tables and their rank agreement, and Markdown. Every cell is a value with its
+execution tables and their rank agreement, every method against the CNN, and Markdown. Every cell is a value with its
 bootstrap interval over test objects, from the summaries of the evaluate stage (or of the
 executed picks, `execution_summary`). The report stage writes them (topgrasp.report)."""
 
@@ -8,7 +8,13 @@ import pandas as pd
 
 from topgrasp import methods
 from topgrasp.comparisons import HEADLINE_COMPARATOR, MIN_OBJECTS, TOO_FEW
-from topgrasp.evaluate import HEADLINE, PROTOCOLS, natural_threshold, summarize_metrics
+from topgrasp.evaluate import (
+    HEADLINE,
+    PROTOCOLS,
+    natural_threshold,
+    paired_table,
+    summarize_metrics,
+)
 from topgrasp.methods import BASELINES, OURS
 from topgrasp.sources import GROUPS
 
@@ -306,6 +312,56 @@ def rank_agreement(summary: pd.DataFrame, executed: pd.DataFrame, standoff: int)
                      "τ, mean p of the pick vs executed": number(
                          kendall_tau(pick_p[both], success[both]), sign="+")})
     return pd.DataFrame(rows)
+
+
+# What a robot user compares planners by: the label's top-1 of each test set, the success of
+# the executed pick, the closed loop's; each the column of its per-set rows.
+PEER_METRICS = {"top-1": "top1", "executed success": "success_rate",
+                "closed-loop success": "success_rate"}
+
+
+def peer_differences(rows: dict, settings: dict, seed: int,
+                     against: str = HEADLINE_COMPARATOR) -> pd.DataFrame:
+    """Every trained method − `against` (the CNN, the paper's comparison), per PEER_METRICS
+    name, group and stand-off, paired over the same resampled test objects
+    (evaluate.paired_table), its verdict at evaluation.margin; `rows` maps each metric name
+    to its per-set rows (the test sets of results/evaluation/sets.parquet, execution.csv,
+    closed_loop.csv). Columns: metric, group, standoff, method, against, difference, low,
+    high, verdict, objects; NaN interval and TOO_FEW below MIN_OBJECTS test objects."""
+    frames = []
+    for name, table in rows.items():
+        column = PEER_METRICS[name]
+        trained = [m for m in in_registry_order(table["method"].unique())
+                   if m not in REFERENCES and m != against]
+        pairs = [(m, column, against, column) for m in trained]
+        found = paired_table(table, pairs, settings, seed)
+        if found.empty:
+            continue
+        objects = table.groupby(["group", "standoff"])["object"].nunique()
+        found["objects"] = [objects[key] for key in zip(found["group"], found["standoff"],
+                                                        strict=True)]
+        few = found["objects"] < MIN_OBJECTS
+        found.loc[few, ["low", "high"]] = np.nan
+        found.loc[few, "verdict"] = TOO_FEW
+        frames.append(found.rename(columns={"a": "method", "b": "against"}).assign(metric=name))
+    columns = ["metric", "group", "standoff", "method", "against", "difference", "low", "high",
+               "verdict", "objects"]
+    return pd.concat(frames, ignore_index=True)[columns] if frames else pd.DataFrame(
+        columns=columns)
+
+
+def peers_table(differences: pd.DataFrame, standoff: int, metric: str) -> pd.DataFrame:
+    """One metric of peer_differences at a stand-off: a row per method, a column per group,
+    each cell "difference [interval] verdict"."""
+    part = differences[(differences["metric"] == metric)
+                       & (differences["standoff"] == standoff)]
+    cells = {(r.method, r.group): (f"{r.difference:+.2f} ({TOO_FEW})" if r.verdict == TOO_FEW
+                                   else f"{number(r.difference, r.low, r.high, '+')} "
+                                        f"{r.verdict}")
+             for r in part.itertuples()}
+    table = {label(m): {g.capitalize(): cells.get((m, g), "n/a") for g in GROUPS}
+             for m in in_registry_order(part["method"].unique())}
+    return pd.DataFrame(table, index=[g.capitalize() for g in GROUPS]).T
 
 
 def markdown(frame: pd.DataFrame, title: str, index: bool = True) -> str:

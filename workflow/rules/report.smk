@@ -6,6 +6,7 @@ rule report:
         fig6_histories=FIG6_HISTORIES,
         executions=EXECUTIONS,
         closed_loop=CLOSED_LOOPS,
+        sets="results/evaluation/sets.parquet",
     output:
         table5_csv=[f"{table}.csv" for table in TABLE5],
         table5_md=[f"{table}.md" for table in TABLE5],
@@ -54,6 +55,10 @@ rule report:
             category="Execution",
         ),
         closed_loop_table_md="results/closed_loop_table.md",
+        peers_csv=report(
+            "results/peers.csv", caption="../report/peers.rst", category="Execution"
+        ),
+        peers_md="results/peers.md",
         summary_md="results/summary.md",
     log:
         "logs/report.log",

@@ -55,9 +55,7 @@ rule report:
             category="Execution",
         ),
         closed_loop_table_md="results/closed_loop_table.md",
-        peers_csv=report(
-            "results/peers.csv", caption="../report/peers.rst", category="Execution"
-        ),
+        peers_csv=report("results/peers.csv", caption="../report/peers.rst", category="Execution"),
         peers_md="results/peers.md",
         summary_md="results/summary.md",
     log:

@@ -1,7 +1,8 @@
 """The tables of the report, as strings: Table 5, the methods and metrics tables, the
 execution tables and their rank agreement, every method against the CNN, and Markdown. Every
 cell is a value with its bootstrap interval over test objects, from the summaries of the
-evaluate stage (or of the executed picks, `execution_summary`). The report stage writes them (topgrasp.report)."""
+evaluate stage (or of the executed picks, `execution_summary`). The report stage writes
+them (topgrasp.report)."""
 
 import numpy as np
 import pandas as pd

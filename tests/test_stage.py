@@ -66,7 +66,7 @@ def test_the_report_logs_its_tables_and_figures(jobs):
         "table5_intervals.png", "metrics_table.csv", "metrics_table.md", "methods_table.csv",
         "methods_table.md", "protocols.csv", "protocols.md", "fig6.png",
         "execution_table.csv", "execution_table.md", "execution_intervals.png",
-        "closed_loop_table.csv", "closed_loop_table.md", "summary.md"}
+        "closed_loop_table.csv", "closed_loop_table.md", "peers.csv", "peers.md", "summary.md"}
 
 
 def test_a_config_block_the_rule_did_not_pass_names_stage_and_block(tmp_path, config):

@@ -183,7 +183,7 @@ def test_smoke_run_writes_table5_metrics_and_figures(smoke_runs):
                  "methods_table.csv", "methods_table.md", "execution.csv",
                  "execution_table.csv", "execution_table.md", "execution_intervals.png",
                  "closed_loop.csv", "closed_loop_table.csv", "closed_loop_table.md",
-                 "protocols.csv", "protocols.md", "summary.md"):
+                 "protocols.csv", "protocols.md", "peers.csv", "peers.md", "summary.md"):
         assert (results / name).stat().st_size > 0, name
     wide = pd.read_csv(results / "methods_table.csv", index_col=0)
     assert list(wide.index) == [methods.get(m).label for m in TRAINED] + [

@@ -19,6 +19,22 @@ def budget(settings: dict, hypotheses: int) -> dict:
     return options
 
 
+def eq7_fit(options):
+    """The `fit` of a method that trains Eq. 7 with the paper's sampler and OURS' budget (the
+    `ranking` block), plus `options(training)`: train_eq7's further keyword arguments."""
+
+    def fit(data, training: dict, seed: int, device, log=None):
+        from topgrasp.optimization import train_eq7
+
+        net = new_network(data, training, seed)
+        history = train_eq7(net, data.x, data.set_id, data.y, seed=seed, device=device,
+                            log=log, **options(training),
+                            **budget(training["ranking"], len(data)))
+        return net, history
+
+    return fit
+
+
 def fit(data, training: dict, seed: int, device, log=None):
     from topgrasp.optimization import train_ranking
 

@@ -4,8 +4,8 @@ positive learned, easy ones included, while Eq. 7 orders each set's top. Budget,
 network are OURS' (`ranking`, `cnn`)."""
 
 from topgrasp.methods import Method
-from topgrasp.methods.cnn import KIND, new_network
-from topgrasp.methods.ranking import budget
+from topgrasp.methods.cnn import KIND
+from topgrasp.methods.ranking import eq7_fit
 
 SETTINGS = {
     "description": "Eq. 7 with a classification term (the ranking_bce method).",
@@ -18,15 +18,6 @@ SETTINGS = {
 }
 
 
-def fit(data, training: dict, seed: int, device, log=None):
-    from topgrasp.optimization import train_eq7
-
-    net = new_network(data, training, seed)
-    history = train_eq7(net, data.x, data.set_id, data.y,
-                        bce_weight=training["ranking_bce"]["weight"], seed=seed, device=device,
-                        log=log, **budget(training["ranking"], len(data)))
-    return net, history
-
-
-METHOD = Method(name="ranking_bce", label="OURS + BCE", config=("cnn", "ranking"), fit=fit,
+METHOD = Method(name="ranking_bce", label="OURS + BCE", config=("cnn", "ranking"),
+                fit=eq7_fit(lambda training: {"bce_weight": training["ranking_bce"]["weight"]}),
                 kind=KIND, settings=SETTINGS)

@@ -6,8 +6,8 @@ at `soft_ranking.temperature` (topgrasp.top1.TopRankSampler). Budget, sampler an
 OURS' (`ranking`, `cnn`)."""
 
 from topgrasp.methods import Method
-from topgrasp.methods.cnn import KIND, new_network
-from topgrasp.methods.ranking import budget
+from topgrasp.methods.cnn import KIND
+from topgrasp.methods.ranking import eq7_fit
 
 SETTINGS = {
     "description": "The soft choice of a set's best positive (the soft_ranking method).",
@@ -21,15 +21,7 @@ SETTINGS = {
 }
 
 
-def fit(data, training: dict, seed: int, device, log=None):
-    from topgrasp.optimization import train_eq7
-
-    net = new_network(data, training, seed)
-    history = train_eq7(net, data.x, data.set_id, data.y,
-                        temperature=training["soft_ranking"]["temperature"], seed=seed,
-                        device=device, log=log, **budget(training["ranking"], len(data)))
-    return net, history
-
-
-METHOD = Method(name="soft_ranking", label="OURS (soft)", config=("cnn", "ranking"), fit=fit,
+METHOD = Method(name="soft_ranking", label="OURS (soft)", config=("cnn", "ranking"),
+                fit=eq7_fit(lambda training: {
+                    "temperature": training["soft_ranking"]["temperature"]}),
                 kind=KIND, settings=SETTINGS)

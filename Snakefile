@@ -49,6 +49,7 @@ include: "workflow/rules/execute.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/release.smk"
 include: "workflow/rules/regimes.smk"
+include: "workflow/rules/transfer.smk"
 
 
 onstart:
@@ -78,3 +79,4 @@ rule all:
         DATA_OUTPUTS,
         "results/dataset/stats.csv",
         rules.report.output,
+        TRANSFER_TABLE if len(TRANSFER) else [],

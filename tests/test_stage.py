@@ -18,13 +18,16 @@ from topgrasp.stage import MissingConfigBlock, artifacts
 @pytest.fixture(scope="module")
 def jobs(tmp_path_factory):
     """(rule, stage module, parsed args) of every job of a dry run: the smoke config, both
-    stand-offs, and a user mesh folder, so that preprocess also gets a mesh file (--path)."""
+    stand-offs, a user mesh folder, so that preprocess also gets a mesh file (--path), and a
+    transfer set."""
     tmp = tmp_path_factory.mktemp("dag")
-    (tmp / "meshes").mkdir()
-    write_box(tmp / "meshes" / "brick.obj", [0.05, 0.1, 0.04])
+    for folder, name in (("meshes", "brick.obj"), ("elsewhere", "tile.obj")):
+        (tmp / folder).mkdir()
+        write_box(tmp / folder / name, [0.05, 0.1, 0.04])
     training = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())["training"]
     config = write_config(tmp / "config.yaml", mesh_dir=str(tmp / "meshes"),
-                          training={**training, "standoffs": [0, 1]})
+                          training={**training, "standoffs": [0, 1]},
+                          transfer={"mesh_dir": str(tmp / "elsewhere")})
     out = snakemake(tmp / "run", "-n", "--printshellcmds", configfile=config).stdout
     parsed = []
     for line in out.splitlines():
@@ -47,7 +50,9 @@ def test_every_job_names_exactly_its_stage_files(jobs):
     rules = {rule for rule, _, _ in jobs}
     assert rules == {"preprocess", "catalog", "render", "grasps", "simulate", "templates",
                      "binarize", "split", "sets", "train", "evaluate", "execute",
-                     "execute_references", "closed_loop", "report"}
+                     "execute_references", "closed_loop", "report", "transfer_catalog",
+                     "transfer_binarize", "transfer_dataset", "transfer_scores",
+                     "transfer_execute", "transfer_closed_loop", "transfer_report"}
     assert any(args.path for rule, _, args in jobs if rule == "preprocess")
 
 

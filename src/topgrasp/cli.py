@@ -44,6 +44,7 @@ STAGES = {
     "release": "release",
     "regimes": "regimes",
     "predict": "predict",
+    "transfer": "transfer",
 }
 
 

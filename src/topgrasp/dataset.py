@@ -199,16 +199,28 @@ STEPS = {
         "indexes": Output("their indexes (Parquet), in the same order", many=True),
         "stats": Output("statistics CSV", artifact=True),
     }),
+    "transfer": Stage(help="the transfer set's hypothesis sets and split", files={
+        "catalog": Input("the transfer set's catalog"),
+        "labels": Input("its binarized labels"),
+        "index": Input("templates index of each of its objects, in the order of --objects",
+                       many=True),
+        "templates": Input("templates npz of each, in the order of --objects", many=True),
+        "arrays": Output(f"template arrays (.npy), one per group of {GROUPS}", many=True),
+        "indexes": Output("their indexes (Parquet), in the same order", many=True),
+        "split": Output("split CSV: each object the test object of every fold"),
+        "stats": Output("statistics CSV", artifact=True),
+    }),
 }
 
 
 def add_arguments(parser, step: str) -> None:
-    if step in ("binarize", "sets"):
+    if step in ("binarize", "sets", "transfer"):
         parser.add_argument("--objects", nargs="+", required=True, help="object names")
 
 
 def run(args) -> Logged:
-    return {"binarize": write_labels, "split": write_split, "sets": write_sets}[args.step](args)
+    return {"binarize": write_labels, "split": write_split, "sets": write_sets,
+            "transfer": write_transfer}[args.step](args)
 
 
 def write_labels(args) -> Logged:
@@ -248,30 +260,67 @@ def write_sets(args) -> Logged:
     for (group, name), array_path, index_path in zip(parts(split["folds"], split["repeats"]),
                                                      args.arrays, args.indexes, strict=True):
         objects = assigned.index[(assigned["group"] == group) & (assigned["split"] == name)]
-        tables, arrays = [], []
-        for obj, index, templates in files:
-            if obj not in objects:
-                continue
-            table, keep = hypothesis_table(pd.read_parquet(index), labels,
-                                           settings["max_angle_deg"])
-            with np.load(templates) as data:
-                arrays.append(data["templates"][keep])
-            tables.append(table)
-        table = pd.concat(tables, ignore_index=True) if tables else None
-        array = np.concatenate(arrays) if arrays else None
-        if table is None:
-            rows.append({"group": group, "split": name, "objects": 0})
-            array = np.zeros((0, 3, 1, 1), np.float16)
-            table = pd.DataFrame(columns=["set", "object", "view", "y0", "y1", "p0", "p1"])
-        else:
-            rows.append(statistics(table, group, name, len(objects)))
-        with io.atomic_path(array_path) as tmp:
-            np.save(tmp, np.ascontiguousarray(array, dtype=np.float16))
-        io.write_parquet(index_path, table.reset_index(drop=True))
+        rows.append(write_part(files, objects, labels, settings, group, name, array_path,
+                               index_path))
+    return write_stats(args.stats, rows, settings)
+
+
+def write_part(files, objects, labels, settings, group: str, name: str, array_path,
+               index_path) -> dict:
+    """One (group, part) of the training input: the hypothesis sets of `objects` (of
+    `files`: (object, templates index, templates) each) as one array and its index; returns
+    its row of stats.csv."""
+    tables, arrays = [], []
+    for obj, index, templates in files:
+        if obj not in objects:
+            continue
+        table, keep = hypothesis_table(pd.read_parquet(index), labels, settings["max_angle_deg"])
+        with np.load(templates) as data:
+            arrays.append(data["templates"][keep])
+        tables.append(table)
+    if tables:
+        table, array = pd.concat(tables, ignore_index=True), np.concatenate(arrays)
+        row = statistics(table, group, name, len(objects))
+    else:
+        row = {"group": group, "split": name, "objects": 0}
+        array = np.zeros((0, 3, 1, 1), np.float16)
+        table = pd.DataFrame(columns=["set", "object", "view", "y0", "y1", "p0", "p1"])
+    with io.atomic_path(array_path) as tmp:
+        np.save(tmp, np.ascontiguousarray(array, dtype=np.float16))
+    io.write_parquet(index_path, table.reset_index(drop=True))
+    return row
+
+
+def write_stats(path, rows: list[dict], settings: dict) -> Logged:
     stats = pd.DataFrame(rows)
-    io.write_csv(args.stats, stats)
+    io.write_csv(path, stats)
     print(stats.to_string(index=False))
     return Logged(params={"max_angle_deg": settings["max_angle_deg"]},
                   metrics={f"{row['group']}/{row['split']}/{key}": value
                            for row in rows for key, value in row.items()
                            if key not in ("group", "split")})
+
+
+TRANSFER_PART = "transfer"
+
+
+def write_transfer(args) -> Logged:
+    """The transfer set's input (config `transfer`): per group its hypothesis sets (part
+    "transfer"), and a split CSV in which each of its objects is the test object of every
+    fold of the first partition, for the closed loop; no object of it is ever a training
+    object."""
+    settings, folds = args.config["sets"], args.config["split"]["folds"]
+    catalog = io.read_csv(args.catalog)
+    catalog = catalog[catalog["status"] == "ok"]
+    labels = pd.read_parquet(args.labels)
+    tests = sorted({fold_parts(fold, folds)[1] for fold in range(folds)})
+    io.write_csv(args.split, pd.DataFrame(
+        [{"object": obj, "group": group, "split": name}
+         for obj, group in zip(catalog["object"], catalog["group"], strict=True)
+         for name in tests]).reindex(columns=["object", "group", "split"]))
+    files = list(zip(args.objects, args.index, args.templates, strict=True))
+    rows = [write_part(files, set(catalog.loc[catalog["group"] == group, "object"]), labels,
+                       settings, group, TRANSFER_PART, array_path, index_path)
+            for group, array_path, index_path in zip(GROUPS, args.arrays, args.indexes,
+                                                     strict=True)]
+    return write_stats(args.stats, rows, settings)

@@ -4,7 +4,8 @@ Sources (config `sources`, or `mesh_dir` alone when it is set):
 - random_urdfs: objects picked by seed from pybullet_data/random_urdfs (about 1000 blobs);
 - named: pybullet_data's named objects (duck, teddy, bunny, mug, ...);
 - bottles: procedurally generated bottles (topgrasp.bottles), always the bottles group;
-- mesh_dir: a user's folder of OBJ/STL/PLY/OFF meshes; groups from its groups.csv, else by size.
+- mesh_dir: a user's folder of OBJ/STL/PLY/OFF meshes; groups from its groups.csv, else by size;
+- transfer.mesh_dir: such a folder of objects never trained on (transfer_objects).
 Non-bottle objects are spread over the small, medium and large groups by a seeded shuffle and
 later scaled so their largest extent falls in the group's range."""
 
@@ -60,9 +61,9 @@ def _safe_name(stem: str) -> str:
     return re.sub(r"[^A-Za-z0-9_-]+", "_", stem).strip("_") or "mesh"
 
 
-def _user_objects(mesh_dir: Path) -> list[dict]:
+def _user_objects(mesh_dir: Path, key: str = "mesh_dir", prefix: str = "") -> list[dict]:
     if not mesh_dir.is_dir():
-        raise ConfigError(f"mesh_dir: {mesh_dir} is not a folder")
+        raise ConfigError(f"{key}: {mesh_dir} is not a folder")
     files = sorted(f for f in mesh_dir.iterdir() if f.suffix.lower() in MESH_SUFFIXES)
     groups = {}
     groups_csv = mesh_dir / "groups.csv"
@@ -71,15 +72,15 @@ def _user_objects(mesh_dir: Path) -> list[dict]:
 
         table = pd.read_csv(groups_csv)
         if not {"file", "group"} <= set(table.columns):
-            raise ConfigError(f"mesh_dir: {groups_csv} needs the columns file,group")
+            raise ConfigError(f"{key}: {groups_csv} needs the columns file,group")
         bad = sorted(set(table["group"]) - set(GROUPS))
         if bad:
-            raise ConfigError(f"mesh_dir: {groups_csv} names unknown groups {bad}; use {GROUPS}")
+            raise ConfigError(f"{key}: {groups_csv} names unknown groups {bad}; use {GROUPS}")
         groups = dict(zip(table["file"], table["group"], strict=True))
     names: dict[str, int] = {}
     rows = []
     for f in files:
-        name = _safe_name(f.stem)
+        name = prefix + _safe_name(f.stem)
         if name in names:  # a.obj and a.stl: keep both, told apart by suffix
             name = f"{name}_{f.suffix[1:].lower()}"
         names[name] = 1
@@ -129,10 +130,39 @@ def list_objects(config: dict) -> pd.DataFrame:
     if not rows:
         where = f"mesh_dir {mesh_dir}" if mesh_dir else "sources"
         raise ConfigError(f"{where}: the config yields no objects")
+    return _table(rows, config)
+
+
+def transfer_objects(config: dict, trained: pd.DataFrame | None = None) -> pd.DataFrame:
+    """The transfer set's objects (config `transfer`), as list_objects gives them (source
+    "transfer", names `{transfer.name}_{file stem}`); none without `transfer.mesh_dir`.
+    Raises ConfigError where the folder holds no mesh or a name is one of `trained`'s."""
+    settings = config["transfer"]
+    if not settings["mesh_dir"]:
+        import pandas as pd
+
+        return pd.DataFrame(columns=COLUMNS)
+    rows = _user_objects(Path(settings["mesh_dir"]), "transfer.mesh_dir",
+                         f"{settings['name']}_")
+    if not rows:
+        raise ConfigError(f"transfer.mesh_dir {settings['mesh_dir']}: no OBJ/STL/PLY/OFF mesh")
+    for row in rows:
+        row["source"] = "transfer"
+    table = _table(rows, config)
+    clash = sorted(set(table["object"]) & set(() if trained is None else trained["object"]))
+    if clash:
+        raise ConfigError(f"transfer.name: the objects {clash} are also the run's own; give "
+                          "transfer.name another value")
+    return table
+
+
+def _table(rows: list[dict], config: dict) -> pd.DataFrame:
+    """Object rows with their seeds and target extents, sorted by name (COLUMNS)."""
+    seed = config["seed"]
     for row in rows:
         row["seed"] = object_seed(seed, row["object"])
         group = row["group"]
-        if row["source"] == "mesh_dir":
+        if row["source"] in ("mesh_dir", "transfer"):
             row["target_extent"] = float("nan")  # user meshes keep their size unless out of range
         else:
             low, high = config["size_range"][group]

@@ -4,6 +4,8 @@ import os
 import shlex
 import sys
 
+import pandas as pd
+
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import Paramspace
 
@@ -12,7 +14,7 @@ from topgrasp.dataset import fold_parts, parts
 from topgrasp.hand_urdf import HandError, check_templates, hand_files
 from topgrasp.release import DATA_BLOCKS
 from topgrasp.train import JOB_SETTINGS, data_settings
-from topgrasp.sources import GROUPS, ConfigError, list_objects
+from topgrasp.sources import GROUPS, ConfigError, list_objects, transfer_objects
 from topgrasp.tracking import config_hash
 
 # Jobs call `topgrasp`: find the one installed beside this Snakemake's Python even when its
@@ -21,6 +23,8 @@ os.environ["PATH"] = os.pathsep.join([os.path.dirname(sys.executable), os.enviro
 
 try:
     OBJECTS = list_objects(config).set_index("object")
+    # Objects from elsewhere (config transfer), never trained on: transfer.smk.
+    TRANSFER = transfer_objects(config, OBJECTS.reset_index()).set_index("object")
     REGISTRY = methods.registry()
     # The methods to train: training.methods, or every installed one (topgrasp.methods).
     METHODS = methods.configured(config["training"])
@@ -66,8 +70,12 @@ def job_wildcards(wildcards):
     return json.dumps(dict(wildcards.items()))
 
 
+# Every object of the per-object stages, the run's own and the transfer set's.
+ALL_OBJECTS = OBJECTS if TRANSFER.empty else pd.concat([OBJECTS, TRANSFER])
+
+
 def object_field(field):
-    return lambda wildcards: OBJECTS.loc[wildcards.object, field]
+    return lambda wildcards: ALL_OBJECTS.loc[wildcards.object, field]
 
 
 def group_objects(group):
@@ -98,8 +106,29 @@ def group_field(field):
     )
 
 
+def transfer_group_objects(group):
+    """The transfer objects that may be in `group` (as group_objects)."""
+    return TRANSFER.index[TRANSFER["group"].isin([group, ""])]
+
+
+def transfer_files(pattern, reads=None):
+    """The files `pattern` of the job's group's transfer objects; with `reads` ("cloud"),
+    only for a training job whose method reads it (reader_files)."""
+
+    def files(wildcards):
+        if reads and not getattr(REGISTRY[wildcards.method], f"reads_{reads}"):
+            return []
+        return expand(pattern, object=transfer_group_objects(wildcards.group))
+
+    return files
+
+
+def transfer_seeds(wildcards):
+    return " ".join(str(s) for s in TRANSFER.loc[transfer_group_objects(wildcards.group), "seed"])
+
+
 def source_mesh(wildcards):
-    path = OBJECTS.loc[wildcards.object, "path"]
+    path = ALL_OBJECTS.loc[wildcards.object, "path"]
     return [path] if path else []
 
 

@@ -61,6 +61,11 @@ rule execute_references:
         " --seeds {params.seeds} > {log:q} 2>&1"
 
 
+CLOSED_LOOP_CONFIG = stage_config(
+    "views", "camera", "noise", "gripper", "simulation", "execution", "closed_loop", "split"
+)
+
+
 # The deployed system, end to end (docs/execution.md): unseen views of each test object,
 # `topgrasp predict` with every trained model of the job, the returned grasp executed.
 rule closed_loop:
@@ -78,16 +83,7 @@ rule closed_loop:
     conda:
         "../envs/topgrasp.yaml"
     params:
-        config=stage_config(
-            "views",
-            "camera",
-            "noise",
-            "gripper",
-            "simulation",
-            "execution",
-            "closed_loop",
-            "split",
-        ),
+        config=CLOSED_LOOP_CONFIG,
         seeds=group_field("seed"),
         wildcards=job_wildcards,
         files=stage_files,

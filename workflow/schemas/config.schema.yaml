@@ -16,6 +16,24 @@ properties:
     description: >
       A folder of OBJ/STL/PLY/OFF meshes. When set, only these meshes are used (sources are
       ignored); groups come from an optional groups.csv (columns file,group), else by size.
+  transfer:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >
+      Objects from elsewhere, never trained on: they go through the data stages on their own
+      and are scored, executed and run through the closed loop by the run's final models
+      (results/transfer/; docs/running.md, "Objects from elsewhere").
+    properties:
+      mesh_dir:
+        type: ["string", "null"]
+        default: null
+        description: "A folder of OBJ/STL/PLY/OFF meshes, groups as mesh_dir's (an optional groups.csv, else by size); null: no transfer set."
+      name:
+        type: string
+        pattern: "^[a-z][a-z0-9_]*$"
+        default: transfer
+        description: "The set's name in the tables, and the prefix of its objects' names ({name}_{file stem})."
   sources:
     type: object
     additionalProperties: false

@@ -112,7 +112,8 @@ def test_a_transfer_set_runs_its_own_data_never_trains_and_is_scored(smoke_runs,
     assert not names & set(scored.loc[scored["split"] == "train", "object"])
     table = pd.read_csv(results / "transfer" / "table.csv")
     assert set(table["metric"]) == {"top-1", "executed success", "closed-loop success"}
-    assert set(table["group"]) <= {"small", "medium", "large"} and len(table) > 0
+    assert set(table["group"]) <= {"small", "medium", "large", "all"} and len(table) > 0
+    assert "all" in set(table["group"])  # the groups together
     executed = pd.concat([pd.read_parquet(p) for p in (results / "transfer" / "execution")
                           .glob("*/*.parquet")])
     assert set(executed["object"]) <= names and executed["trials"].gt(0).all()

@@ -10,7 +10,8 @@ file holds them. Two steps:
 - `table`: per method, group and metric (top-1, executed and closed-loop success), the
   in-distribution value (the run's test objects) and the transfer set's, each with its
   interval over objects, and their gap in-distribution − transfer, whose interval resamples
-  the two sets of objects independently (they share no object)."""
+  the two sets of objects independently (they share no object); and the same over all
+  groups together ("all")."""
 
 import numpy as np
 import pandas as pd
@@ -124,9 +125,20 @@ def transfer_table(rows: pd.DataFrame, standoff: int, metric: str) -> pd.DataFra
                 number(r["in"], r["in_low"], r["in_high"]),
                 number(r["transfer"], r["transfer_low"], r["transfer_high"]),
                 "gap " + number(r["gap"], r["gap_low"], r["gap_high"], "+")])
-    table = {label(m): {g.capitalize(): cells.get((m, g), "n/a") for g in GROUPS}
+    columns = [*GROUPS, ALL_GROUPS]
+    table = {label(m): {g.capitalize(): cells.get((m, g), "n/a") for g in columns}
              for m in in_registry_order(part["method"].unique())}
-    return pd.DataFrame(table, index=[g.capitalize() for g in GROUPS]).T
+    return pd.DataFrame(table, index=[g.capitalize() for g in columns]).T
+
+
+# A transfer set is often a few objects a group: the groups together, each object's sets
+# scored by its own group's models, give the interval a group alone cannot.
+ALL_GROUPS = "all"
+
+
+def pooled(rows: pd.DataFrame) -> pd.DataFrame:
+    """Per-set rows and the same rows once more as the group ALL_GROUPS."""
+    return pd.concat([rows, rows.assign(group=ALL_GROUPS)], ignore_index=True)
 
 
 def read_all(paths) -> pd.DataFrame:
@@ -147,7 +159,7 @@ def write_table(args) -> Logged:
              "closed-loop success": (read_all(args.closed_loop),
                                      read_all(args.transfer_closed_loop))}
     rows = pd.DataFrame([row for name, (a, b) in pairs.items() if len(a) and len(b)
-                         for row in gap_rows(a, b, name, settings, seed)])
+                         for row in gap_rows(pooled(a), pooled(b), name, settings, seed)])
     io.write_csv(args.csv, rows)
     standoffs = sorted(rows["standoff"].unique()) if len(rows) else []
     name = args.config["transfer"]["name"]

@@ -32,6 +32,8 @@ class ViewCloud(NamedTuple):
     intrinsics: np.ndarray
     depth: np.ndarray
 
+    KEYS = ("view_offsets", "points", "normals", "camera_poses", "intrinsics", "depth")
+
     @classmethod
     def of(cls, views, view: int) -> "ViewCloud":
         """View `view` of a views file's arrays (topgrasp.render: a dict or an npz)."""
@@ -39,7 +41,9 @@ class ViewCloud(NamedTuple):
         return cls(np.asarray(views["points"][start:stop], float),
                    np.asarray(views["normals"][start:stop], float),
                    np.asarray(views["camera_poses"][view], float),
-                   np.asarray(views["intrinsics"], float), np.asarray(views["depth"][view]))
+                   np.asarray(views["intrinsics"], float),
+                   # A copy: a view into the object's depth array would keep all of it.
+                   np.array(views["depth"][view]))
 
 
 class CloudHypotheses:
@@ -80,9 +84,10 @@ class CloudHypotheses:
             name = Path(path).stem
             wanted = rows.loc[rows["object"] == name, "view"].unique()
             if len(wanted):
-                with np.load(path) as arrays:
-                    for view in wanted:
-                        views[f"{name}/{int(view)}"] = ViewCloud.of(arrays, int(view))
+                with np.load(path) as npz:  # each array read once, not once a view
+                    arrays = {key: npz[key] for key in ViewCloud.KEYS}
+                for view in wanted:
+                    views[f"{name}/{int(view)}"] = ViewCloud.of(arrays, int(view))
         missing = sorted(set(rows["object"]) - set(grasps))
         if missing:
             raise ValueError(f"no grasps file for the objects {missing}")

@@ -1,6 +1,6 @@
 # The embedded default: a demonstration of every stage on a 2-core laptop (`snakemake -j2 all`;
-# its time: docs/benchmarks.md, "The default run"); config/study.yaml is the experiment. Every key and its default is in
-# workflow/schemas/config.schema.yaml; set only what differs.
+# its time: docs/benchmarks.md, "The default run"); config/study.yaml is the experiment.
+# Every key and its default is in workflow/schemas/config.schema.yaml; set only what differs.
 seed: 0
 sources:
   random_urdfs: 12

@@ -25,21 +25,27 @@ adds this code's ("after"):
 | simulate | hypotheses x trials |
 | templates | views x hypotheses |
 | train (per job) | its optimizer steps (CNN-type methods), else its training templates |
-| execute (per job) | the trials it executes: its distinct picks not executed before x trials |
-| closed_loop (per job) | the trials it executes: distinct hand poses a view x views x trials |
+| execute (per job) | its group's objects, its fold's test objects, its new picks x trials |
+| closed_loop (per job) | views, views x methods, distinct poses a view x views x trials |
 
 simulate's trials are those the run made (the trained stand-offs' grasps; read from the
 measured run's robustness files, so a run made before only the trained stand-offs were
-simulated is measured right). execute and the closed loop cost a fixed part plus a part that
-grows with their trials, a line through the measured jobs: a job's trials come from its log
-("M grasps executed here": the shared store of executed grasps) or, in a run made before
-the store, from its picks. A target's picks are its test sets (the measured sets per test
-object of each group, scaled by views) x stand-offs x (methods x seeds + the 2 references),
-of which the measured run's share is distinct (execute's fixed part its quickest job:
-start_up_fit); the closed loop's, its test objects x
-`closed_loop.views` x (methods + 1) a (stand-off, seed), of which the measured share of
-distinct poses. `--code before` projects a target as the code before the store did (both
-stand-offs simulated, every pick executed): the figures to check against a run made then.
+simulated is measured right). execute and the closed loop are projected from their jobs'
+phases, the `seconds by phase` line of each log (topgrasp.phases): execute's `other`
+(start-up) per job, `objects` per object its group names, `store` per test object of its
+fold, `trials` per trial (per group); the closed loop's `other` per job, `views` +
+`candidates` per view (per group), `score METHOD` per view of each method the target trains
+(one not measured at the measured methods' mean), `trials` per trial (per group). A job's
+trials come from its log ("M grasps executed here": the shared store of executed grasps) or,
+in a run made before the store, from its picks. A target's picks are its test sets (the
+measured sets per test object of each group, scaled by views) x stand-offs x (methods x
+seeds + the 2 references), of which the measured run's share among the target's methods is
+distinct; the closed loop's, its test objects x `closed_loop.views` x (methods + 1) a
+(stand-off, seed), of which the measured share of distinct poses. A run whose logs lack the
+phases (the code before them) is projected as before: execute a start-up (its quickest job,
+start_up_fit) plus its trials, the closed loop a line through its jobs' trials.
+`--code before` projects a target as the code before the store did (both stand-offs
+simulated, every pick executed): the figures to check against a run made then.
 
 Per-object costs spread widely (bench_population.py: a simulate job costs what its object's
 successful trials cost), and a target's objects are not mixed like the measured ones (the
@@ -75,7 +81,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from topgrasp import methods
+from topgrasp import methods, phases
 from topgrasp.comparisons import HEADLINE_COMPARATOR, NEEDED_WIDTHS
 from topgrasp.config import load_config_file
 from topgrasp.evaluate import HEADLINE
@@ -235,17 +241,55 @@ def closed_loop_trials(results: Path, seconds: pd.Series, shared: bool) -> pd.Se
     return pd.Series(done)
 
 
-def distinct_shares(results: Path) -> tuple[float, float]:
+REFERENCES = {"execute": ("oracle", "random"), "closed_loop": ("random",)}
+
+
+def distinct_shares(results: Path, chosen: list | None = None) -> tuple[float, float]:
     """The measured run's share of distinct executed picks (per object and grasp) and of
-    distinct closed-loop poses (per view), among all picks."""
+    distinct closed-loop poses (per view), among all picks of the methods `chosen` (those a
+    target trains; every measured method where the run trained none of them) and the
+    references."""
     executed = pd.read_csv(results / "execution.csv")
-    picks = executed.drop_duplicates(["object", "grasp_id"])
     loop = pd.concat([pd.read_parquet(f) for f in sorted((results / "closed_loop")
                                                           .glob("*.parquet"))])
-    chosen = loop[loop["hypotheses"] > 0]
-    poses = chosen.drop_duplicates(["group", "standoff", "fold", "seed", "set",
-                                    *POSE_COLUMNS])
-    return len(picks) / len(executed), len(poses) / max(len(chosen), 1)
+    loop = loop[loop["hypotheses"] > 0]
+    shares = []
+    for table, stage, keys in ((executed, "execute", ["object", "grasp_id"]),
+                               (loop, "closed_loop", ["group", "standoff", "fold", "seed",
+                                                      "set", *POSE_COLUMNS])):
+        learned = set(table["method"]) - set(REFERENCES[stage])
+        kept = learned & set(chosen or learned) or learned
+        table = table[table["method"].isin([*kept, *REFERENCES[stage]])]
+        shares.append(len(table.drop_duplicates(keys)) / max(len(table), 1))
+    return shares[0], shares[1]
+
+
+def job_phases(results: Path, stage: str, seconds: pd.Series) -> pd.DataFrame | None:
+    """Each measured job's seconds by phase (the `seconds by phase` line of its log,
+    topgrasp.phases) and `other`, its benchmark seconds less them (start-up, waiting for
+    another job's lock); None where a job's log lacks the line (a run of the code before)."""
+    rows = {}
+    for job, total in seconds.items():
+        log = results.parent / "logs" / stage / f"{job}.log"
+        found = phases.parse(log.read_text()) if log.exists() else {}
+        if not found:
+            return None
+        rows[job] = {**found, "other": max(total - sum(found.values()), 0.0)}
+    return pd.DataFrame(rows).T.fillna(0.0)
+
+
+def job_group(job: str) -> str:
+    """The group of a job's name: {group}_standoff..., {method}_{group}_standoff... or
+    references_{group}_standoff... (a method's name may hold "_", a group's not)."""
+    return job.split("_standoff")[0].rsplit("_", 1)[-1]
+
+
+def per_group(numerator: pd.Series, denominator: pd.Series) -> pd.Series:
+    """numerator / denominator summed over each group's jobs (0 where it did nothing)."""
+    groups = numerator.index.map(job_group)
+    totals = numerator.groupby(groups).sum() / denominator.groupby(groups).sum()
+    return totals.replace([np.inf, -np.inf], np.nan).reindex(GROUPS).fillna(
+        numerator.sum() / max(denominator.sum(), 1e-9))
 
 
 def test_objects(config: dict, objects: pd.DataFrame) -> pd.Series:
@@ -259,9 +303,11 @@ def test_objects(config: dict, objects: pd.DataFrame) -> pd.Series:
 
 def project_execution(results: Path, measured: dict, target: dict, shared: bool,
                       target_objects: pd.DataFrame) -> dict:
-    """Projected seconds of the target's execute and closed-loop jobs ({stage: array}), each
-    a line through the measured jobs' trials (execute_trials, closed_loop_trials); `shared`:
-    the target executes each distinct pick once (the store), in the measured run's share."""
+    """Projected seconds of the target's execute and closed-loop jobs ({stage: array}) from
+    the measured jobs' phases (execute: project_execute; closed loop: project_closed_loop),
+    or, for a run whose logs lack them, a line through the measured jobs' trials
+    (execute_trials, closed_loop_trials); `shared`: the target executes each distinct pick
+    once (the store), in the measured run's share among the target's methods."""
     stats = pd.read_csv(results / "dataset" / "stats.csv")
     parts = stats if measured["split"]["folds"] > 1 else stats[stats["split"] == "test"]
     tested = parts.groupby("group")[["sets", "objects"]].sum()
@@ -271,31 +317,89 @@ def project_execution(results: Path, measured: dict, target: dict, shared: bool,
     target_sets = (sets_per_object * tested_objects * target["views"]["count"]
                    / measured["views"]["count"])
     training = target["training"]
-    n_methods = len(methods.configured(training))
-    standoffs, seeds = len(training["standoffs"]), len(training["seeds"])
-    folds, trials = target["split"]["folds"], target["execution"]["trials"]
+    chosen = methods.configured(training)
+    n_methods, seeds = len(chosen), len(training["seeds"])
+    standoffs, folds = len(training["standoffs"]), target["split"]["folds"]
+    trials = target["execution"]["trials"]
     out = {}
     seconds = job_seconds(results, "execute")
     if seconds.empty:  # a run that stopped before execution
         return out
-    execute_share, pose_share = distinct_shares(results) if shared else (1.0, 1.0)
-    measured_trials = measured["execution"]["trials"]
-    fixed, per_trial = start_up_fit(execute_trials(results, seconds, measured_trials).reindex(
-        seconds.index).to_numpy(float), seconds.to_numpy())
-    jobs = len(GROUPS) * standoffs * folds * (n_methods * seeds + 1)
-    picks = target_sets.sum() * standoffs * (n_methods * seeds + 2)
-    total = jobs * fixed + per_trial * picks * execute_share * trials
+    execute_share, pose_share = distinct_shares(results, chosen) if shared else (1.0, 1.0)
+    executed = execute_trials(results, seconds, measured["execution"]["trials"])
+    picks = target_sets * standoffs * (n_methods * seeds + 2) * execute_share * trials
+    jobs_per_group = standoffs * folds * (n_methods * seeds + 1)
+    measured_phases = job_phases(results, "execute", seconds)
+    if measured_phases is not None:
+        total = project_execute(measured_phases, executed, group_counts(list_objects(measured)),
+                                tested["objects"] / measured["split"]["folds"],
+                                group_counts(target_objects), tested_objects / folds,
+                                jobs_per_group, picks)
+    else:
+        fixed, per_trial = start_up_fit(executed.reindex(seconds.index).to_numpy(float),
+                                        seconds.to_numpy())
+        total = len(GROUPS) * jobs_per_group * fixed + per_trial * picks.sum()
+    jobs = len(GROUPS) * jobs_per_group
     out["execute"] = np.full(jobs, total / jobs)
     seconds = job_seconds(results, "closed_loop")
-    measured_shared = (results / "execution" / "trials").is_dir()
-    fixed, per_trial = line_fit(closed_loop_trials(results, seconds, measured_shared).reindex(
-        seconds.index).to_numpy(float), seconds.to_numpy())
+    made = closed_loop_trials(results, seconds, (results / "execution" / "trials").is_dir())
+    views = tested_objects * target["closed_loop"]["views"] * standoffs * seeds
+    loop_trials = views * (n_methods + 1) * pose_share * trials
     jobs = len(GROUPS) * standoffs * folds * seeds
-    loop_trials = (tested_objects.sum() * target["closed_loop"]["views"] * standoffs
-                   * seeds * (n_methods + 1) * pose_share * trials)
-    total = jobs * fixed + per_trial * loop_trials
+    measured_phases = job_phases(results, "closed_loop", seconds)
+    if measured_phases is not None:
+        total = project_closed_loop(measured_phases, made, closed_loop_views(results, seconds),
+                                    chosen, views, loop_trials, jobs)
+    else:
+        fixed, per_trial = line_fit(made.reindex(seconds.index).to_numpy(float),
+                                    seconds.to_numpy())
+        total = jobs * fixed + per_trial * loop_trials.sum()
     out["closed_loop"] = np.full(jobs, total / jobs)
     return out
+
+
+def project_execute(measured: pd.DataFrame, executed: pd.Series, named: pd.Series,
+                    looked_up: pd.Series, target_named: pd.Series, target_looked_up: pd.Series,
+                    jobs_per_group: int, picks: pd.Series) -> float:
+    """Seconds of the target's execute jobs from the measured jobs' phases: `other` (start-up)
+    a job; reading the group's objects (`objects`) per object a job names (`named`: the
+    group's objects); the store's look-ups (`store`) per test object of a job (`looked_up`:
+    a fold's); the trials (`trials`) per trial executed, per group; a target's `picks` the
+    trials it executes per group."""
+    groups = measured.index.map(job_group)
+    per_named = measured["objects"].sum() / named.reindex(groups).sum()
+    per_lookup = measured.get("store", 0 * measured["other"]).sum() / max(
+        looked_up.reindex(groups).sum(), 1e-9)
+    per_trial = per_group(measured["trials"], executed.reindex(measured.index))
+    per_job = (measured["other"].mean() + per_named * target_named
+               + per_lookup * target_looked_up)
+    return float((jobs_per_group * per_job + per_trial * picks).sum())
+
+
+def closed_loop_views(results: Path, seconds: pd.Series) -> pd.Series:
+    """The views each measured closed-loop job looked at (its parquet's sets)."""
+    return pd.Series({job: pd.read_parquet(results / "closed_loop" / f"{job}.parquet",
+                                           columns=["set"])["set"].nunique()
+                      for job in seconds.index}, dtype=float)
+
+
+def project_closed_loop(measured: pd.DataFrame, made: pd.Series, views: pd.Series,
+                        chosen: list, target_views: pd.Series, target_trials: pd.Series,
+                        jobs: int) -> float:
+    """Seconds of the target's closed-loop jobs from the measured jobs' phases: `other`
+    (start-up, the models) a job; rendering and the candidates per view, per group; each
+    method's scoring per view (`score METHOD`; a method not measured at the measured
+    methods' mean); the trials per trial, per group. `target_views`, `target_trials` per
+    group; `chosen` the target's methods."""
+    per_view = per_group(measured["views"] + measured["candidates"], views)
+    scoring = {column.removeprefix("score "): measured[column].sum() / views.sum()
+               for column in measured.columns if column.startswith("score ")}
+    mean_scoring = np.mean(list(scoring.values())) if scoring else 0.0
+    per_view_scoring = sum(scoring.get(method, mean_scoring) for method in chosen)
+    per_trial = per_group(measured["trials"], made.reindex(measured.index))
+    return float(jobs * measured["other"].mean()
+                 + ((per_view + per_view_scoring) * target_views).sum()
+                 + (per_trial * target_trials).sum())
 
 
 def folder_bytes(path: Path) -> int:
@@ -326,6 +430,27 @@ def objects_at(objects: pd.DataFrame, counts: dict) -> pd.DataFrame:
                             for i, name in enumerate(chosen["object"])]
         parts.append(chosen)
     return pd.concat(parts, ignore_index=True)
+
+
+def sampling_interval(variable: pd.Series, fixed: float, factor: float,
+                      measured_kinds: pd.Series, target_kinds: pd.Series,
+                      resamples: int = 1000, seed: int = 0) -> tuple[float, float]:
+    """90 % interval of a data stage's projected total seconds (project_stage) over the
+    sampling of the measured objects: each kind's measured objects drawn again with
+    replacement (a bootstrap). A few measured objects of a kind whose costs spread widely
+    (simulate: an object costs its successful trials) give a wide interval."""
+    rng = np.random.default_rng(seed)
+    by_kind = {kind: part.to_numpy()
+               for kind, part in variable.groupby(measured_kinds.reindex(variable.index))}
+    counts, values = target_kinds.value_counts(), variable.to_numpy()
+    totals = []
+    for _ in range(resamples):
+        means = {kind: rng.choice(v, len(v)).mean() for kind, v in by_kind.items()}
+        overall = rng.choice(values, len(values)).mean()
+        totals.append(sum(n * (fixed + means.get(kind, overall) * factor)
+                          for kind, n in counts.items()))
+    low, high = np.percentile(totals, [5, 95])
+    return float(low), float(high)
 
 
 def project_stage(variable: pd.Series, fixed: float, factor: float, measured_kinds: pd.Series,
@@ -370,6 +495,8 @@ def project(results: Path, measured: dict, target: dict, fixed: dict,
             variable = (seconds - measured_fixed.get(stage, 0.0)).clip(lower=0)
             projected = project_stage(variable, f, factor, measured_kinds, target_kinds)
             longest = f + variable.max() * factor  # the costliest object seen
+            low, high = sampling_interval(variable, f, factor, measured_kinds, target_kinds)
+            row.update({"core-h target: 5%": low / 3600, "95%": high / 3600})
         row.update({"jobs target": len(projected), "core-h target": projected.sum() / 3600,
                     "target s per job: median": np.median(projected),
                     "target longest": longest})
@@ -494,12 +621,19 @@ def print_objects_needed(results: Path, measured: dict, fixed: dict,
 
 
 def print_check(table: pd.DataFrame, measured: dict) -> None:
-    """The projection of each stage against its measured job-seconds."""
-    projected = table.set_index("stage")["core-h target"] * 3600
-    rows = [{"stage": stage, "measured job-s": float(seconds),
-             "projected job-s": projected[stage],
-             "error": f"{projected[stage] / float(seconds) - 1:+.0%}"}
-            for stage, seconds in measured.items()]
+    """The projection of each stage against its measured job-seconds, with the data stages'
+    90 % sampling interval (sampling_interval) and whether the measured lies in it."""
+    stages = table.set_index("stage")
+    rows = []
+    for stage, seconds in measured.items():
+        projected, seconds = stages.loc[stage, "core-h target"] * 3600, float(seconds)
+        low, high = (stages.loc[stage, column] * 3600 if column in stages else np.nan
+                     for column in ("core-h target: 5%", "95%"))
+        sampled = (f"[{low:,.0f}, {high:,.0f}]" + (" in" if low <= seconds <= high else " out")
+                   if np.isfinite(low) else "")
+        rows.append({"stage": stage, "measured job-s": seconds, "projected job-s": projected,
+                     "error": f"{projected / seconds - 1:+.0%}",
+                     "90 % over the measured objects": sampled})
     print(pd.DataFrame(rows).to_markdown(index=False, floatfmt=".0f"))
 
 

@@ -9,8 +9,9 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "topgrasp"
 
 # Bottom to top. `methods` stands for the registry and every built-in method's module.
 LAYERS = {
-    "base": ["io", "stage", "streams", "sources", "tracking", "summary", "figures", "geometry",
-             "open3d_core", "collision", "hand_urdf", "hand", "bottles", "release_data"],
+    "base": ["io", "stage", "streams", "phases", "sources", "tracking", "summary", "figures",
+             "geometry", "open3d_core", "collision", "hand_urdf", "hand", "bottles",
+             "release_data"],
     "learning library": ["networks", "top1", "set_losses", "optimization", "tuning", "methods",
                          "model_archive", "decision", "intervals", "comparisons", "calibration",
                          "synthetic", "clouds", "antipodal"],

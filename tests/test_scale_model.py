@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from topgrasp import phases
 from topgrasp.config import load_config_file
 from topgrasp.sources import list_objects
 
@@ -111,6 +112,81 @@ def test_execution_is_projected_from_the_trials_each_job_made(tmp_path):
                                               list_objects(config))
     assert before["execute"].sum() == pytest.approx(12 * 2 + 0.1 * 4 * 12 * trials)
     assert before["closed_loop"].sum() == pytest.approx(4 * 2 + 0.1 * 4 * 3 * views * trials)
+
+
+def test_execution_is_projected_from_the_phases_each_job_logged(tmp_path):
+    """Jobs whose logs carry `seconds by phase` are projected from them: a run projected onto
+    its own config costs what it measured, and a target that trains a method the run did
+    not scores its views at the measured methods' mean cost per view."""
+    config = load_config_file(ROOT / "config" / "smoke.yaml")
+    config["training"]["methods"] = ["cnn", "forest"]
+    trials, views = config["execution"]["trials"], config["closed_loop"]["views"]
+    named = scale_model.group_counts(list_objects(config))
+    results = tmp_path / "results"
+    (results / "dataset").mkdir(parents=True)
+    pd.DataFrame({"group": ["bottles", "small", "medium", "large"], "split": "test",
+                  "objects": 1, "sets": 3}).to_csv(results / "dataset" / "stats.csv")
+    rows = []
+    for group in ["bottles", "small", "medium", "large"]:
+        picked = [("cnn", [0, 1, 2]), ("forest", [0, 1, 2]), ("oracle", [0, 1, 2]),
+                  ("random", [0, 5, 6])]
+        rows += [{"method": method, "group": group, "object": group, "grasp_id": g}
+                 for method, grasps in picked for g in grasps]
+        for job, tried in [(f"cnn_{group}_standoff0_fold0_seed0", 3),
+                           (f"forest_{group}_standoff0_fold0_seed0", 0),
+                           (f"references_{group}_standoff0_fold0", 2)]:
+            job_phases = {"objects": 0.05 * named[group], "store": 0.02,
+                          "trials": 0.1 * tried * trials}
+            log = tmp_path / "logs" / "execute" / f"{job}.log"
+            log.parent.mkdir(parents=True, exist_ok=True)
+            log.write_text(f"3 picks, {tried} grasps executed here\n"
+                           + phases.Phases(job_phases).line() + "\n")
+            write_benchmark(results / "benchmarks" / "execute" / f"{job}.tsv",
+                            1 + sum(job_phases.values()), 1)
+        # The closed loop: every view's two models and random pick three distinct poses.
+        loop = pd.DataFrame({"method": ["cnn", "forest", "random"] * views, "group": group,
+                             "standoff": 0, "fold": 0, "seed": 0, "hypotheses": 5,
+                             "set": np.repeat([f"{group}/{v}" for v in range(views)], 3),
+                             "trials": trials, **{c: 0.0 for c in scale_model.POSE_COLUMNS}})
+        loop["pos_x"] = np.arange(3.0 * views)
+        job = f"{group}_standoff0_fold0_seed0"
+        (results / "closed_loop").mkdir(exist_ok=True)
+        loop.to_parquet(results / "closed_loop" / f"{job}.parquet")
+        job_phases = {"views": 0.3 * views, "candidates": 0.2 * views,
+                      "score cnn": 0.05 * views, "score forest": 0.01 * views,
+                      "trials": 0.1 * 3 * views * trials}
+        log = tmp_path / "logs" / "closed_loop" / f"{job}.log"
+        log.parent.mkdir(parents=True, exist_ok=True)
+        log.write_text(phases.Phases(job_phases).line() + "\n")
+        write_benchmark(results / "benchmarks" / "closed_loop" / f"{job}.tsv",
+                        2 + sum(job_phases.values()), 1)
+    pd.DataFrame(rows).to_csv(results / "execution.csv")
+    (results / "execution" / "trials").mkdir(parents=True)
+    objects = list_objects(config)
+    own = scale_model.project_execution(results, config, config, True, objects)
+    for stage in ("execute", "closed_loop"):
+        measured = scale_model.job_seconds(results, stage).sum()
+        assert own[stage].sum() == pytest.approx(measured)
+    # Ranking was not measured: it scores at the mean of cnn's and the forest's 0.03 s a
+    # view, and its pick counts as distinct at the measured share (3 of 3 pickers).
+    wider = {**config, "training": {**config["training"],
+                                    "methods": ["cnn", "forest", "ranking"]}}
+    more = scale_model.project_execution(results, config, wider, True, objects)
+    extra = 4 * views * (0.03 + 0.1 * trials)
+    assert more["closed_loop"].sum() == pytest.approx(own["closed_loop"].sum() + extra)
+
+
+def test_phases_are_timed_printed_and_read_back():
+    timed = phases.Phases()
+    for _ in range(2):
+        with timed.timed("trials"):
+            pass
+    timed["views"] += 1.5
+    found = phases.parse("pybullet build time\n" + phases.Phases({"x": 9.0}).line() + "\n"
+                         + timed.line())
+    assert set(found) == {"trials", "views"}
+    assert found["views"] == 1.5 and 0 <= found["trials"] < 0.01
+    assert phases.parse("no such line") == {}
 
 
 def test_a_group_at_the_objects_its_verdict_needs_costs_their_data_jobs(tmp_path):

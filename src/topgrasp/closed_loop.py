@@ -24,6 +24,7 @@ from topgrasp.dataset import fold_parts
 from topgrasp.execute import perturbed_trials, success_metrics
 from topgrasp.geometry import POSE_COLUMNS
 from topgrasp.grasps import Grasp
+from topgrasp.phases import Phases
 from topgrasp.predict import candidates, choose
 from topgrasp.render import load_mesh, make_scene, mesh_normals, render_views
 from topgrasp.simulate import OUTCOMES, GraspSimulator, Outcome
@@ -69,10 +70,13 @@ def unseen_views(mesh, config: dict, seed: int) -> dict:
     return render_views(mesh, config, rng, viewpoints)
 
 
-def picks_of_view(models: list, found, seed: int, view: int) -> list[dict]:
-    """Each model's choice among a view's candidates, and the random reference's."""
-    rows = [{"method": info["method"], **summary(choose(model, info, found))}
-            for model, info in models]
+def picks_of_view(models: list, found, seed: int, view: int, phases: Phases) -> list[dict]:
+    """Each model's choice among a view's candidates, and the random reference's; each
+    model's scoring timed as the phase `score METHOD`."""
+    rows = []
+    for model, info in models:
+        with phases.timed(f"score {info['method']}"):
+            rows.append({"method": info["method"], **summary(choose(model, info, found))})
     rng = np.random.default_rng([seed, RANDOM_STREAM, view])
     standoff = models[0][1]["standoff"]
     grasp = found.pose(int(rng.integers(len(found.index))), standoff)
@@ -99,12 +103,15 @@ def no_candidate(models: list) -> list[dict]:
 
 
 def object_loop(name: str, mesh, seed: int, models: list, config: dict,
-                mesh_frames: bool = False) -> list[dict]:
+                mesh_frames: bool = False, phases: Phases | None = None) -> list[dict]:
     """Every view's picks of one object, each executed; rows of COLUMNS (without the job's
     keys). mesh_frames: the candidates' normals are the mesh's at the cloud's points
     (render.mesh_normals), not estimated from the cloud: what deployment would do with
-    training's frames (benchmarks/bench_frames.py)."""
-    views = unseen_views(f"{mesh}/mesh.obj", config, seed)
+    training's frames (benchmarks/bench_frames.py). `phases`: the seconds of rendering
+    (views), the candidates, each model's scoring and the trials are added to it."""
+    phases = Phases() if phases is None else phases
+    with phases.timed("views"):
+        views = unseen_views(f"{mesh}/mesh.obj", config, seed)
     trials, settings = config["execution"]["trials"], models[0][1]["settings"]
     scene = make_scene(load_mesh(f"{mesh}/mesh.obj")) if mesh_frames else None
     rows = []
@@ -115,8 +122,9 @@ def object_loop(name: str, mesh, seed: int, models: list, config: dict,
             points = points.astype(np.float64)
             normals = mesh_normals(scene, points, pose[:3, 3]) if mesh_frames else None
             try:
-                found = candidates(settings, points, pose, normals=normals)
-                picks = picks_of_view(models, found, seed, v)
+                with phases.timed("candidates"):
+                    found = candidates(settings, points, pose, normals=normals)
+                picks = picks_of_view(models, found, seed, v, phases)
             except ValueError:  # no candidate in this cloud
                 picks = no_candidate(models)
             tried = {}  # pose -> counts: models that return the same grasp share its trials
@@ -125,7 +133,8 @@ def object_loop(name: str, mesh, seed: int, models: list, config: dict,
                 if pick["hypotheses"]:
                     pose = tuple(pick[key] for key in POSE_COLUMNS)
                     if pose not in tried:
-                        tried[pose] = view_trials(sim, pick, seed, v, trials, config)
+                        with phases.timed("trials"):
+                            tried[pose] = view_trials(sim, pick, seed, v, trials, config)
                     counts = tried[pose]
                 done = sum(counts.values())
                 rows.append({**pick, "set": f"{name}/{v}", "object": name, "view": v,
@@ -157,11 +166,13 @@ def run(args) -> Logged:
             models.append(model_archive.load(path))
         except model_archive.ModelFileError as error:  # e.g. a group without training data
             print(f"skipped: {error}")
-    rows = []
+    rows, phases = [], Phases()
     if models:
         for mesh, seed in zip(args.meshes, args.seeds, strict=True):
             if Path(mesh).name in test:
-                rows += object_loop(Path(mesh).name, mesh, seed, models, args.config)
+                rows += object_loop(Path(mesh).name, mesh, seed, models, args.config,
+                                    phases=phases)
+    print(phases.line())  # where the job's time went: benchmarks/scale_model.py reads it
     keys = {"group": args.group, "standoff": args.standoff, "fold": args.fold,
             "seed": args.seed}
     # The counts stay integers when a job has no row (a group without models or test objects).

@@ -32,6 +32,7 @@ from topgrasp import io
 from topgrasp.evaluate import score_file_sets
 from topgrasp.grasps import Grasp
 from topgrasp.hand_urdf import hand_digest
+from topgrasp.phases import Phases
 from topgrasp.simulate import OUTCOMES, GraspSimulator, Outcome, perturb_pose, perturbations
 from topgrasp.stage import HAND_FILES, Input, Output, Stage
 from topgrasp.streams import EXECUTION_STREAM, RANDOM_PICK_STREAM
@@ -101,10 +102,13 @@ def reference_picks(index: pd.DataFrame, standoff: int, seeds: dict) -> dict:
 
 
 def execute_picks(picks: pd.DataFrame, objects: dict, config: dict,
-                  store: "TrialStore | None" = None) -> pd.DataFrame:
+                  store: "TrialStore | None" = None, phases: Phases | None = None
+                  ) -> pd.DataFrame:
     """Trial counts per pick (columns PICK_COLUMNS, trials, OUTCOMES..., success_rate), in
     the order of `picks`. `objects`: name -> (urdf, grasps table, seed). Each distinct grasp
-    is tried once, with one simulator per object, unless `store` already has it."""
+    is tried once, with one simulator per object, unless `store` already has it. `phases`:
+    the seconds of the store's look-ups (store) and of the trials are added to it."""
+    phases = Phases() if phases is None else phases
     trials = int(config["execution"]["trials"])
     picks = picks.reset_index(drop=True)
     counts = np.zeros((len(picks), len(OUTCOMES)), dtype=np.int64)
@@ -113,19 +117,21 @@ def execute_picks(picks: pd.DataFrame, objects: dict, config: dict,
         urdf, grasps, seed = objects[name]
         rows = picks.index[picks["object"] == name]
         ids = picks.loc[rows, "grasp_id"].astype(int)
-        context = store.context(urdf, grasps, seed, config) if store else ""
-        known = store.read(name, context) if store else {}
+        with phases.timed("store"):
+            context = store.context(urdf, grasps, seed, config) if store else ""
+            known = store.read(name, context) if store else {}
         missing = sorted(set(ids) - set(known))
         if missing:
             by_id = grasps.set_index("grasp_id")
-            with GraspSimulator(urdf, config) as sim:
+            with phases.timed("trials"), GraspSimulator(urdf, config) as sim:
                 for grasp_id in missing:
                     rng = np.random.default_rng([int(seed), EXECUTION_STREAM, grasp_id])
                     outcomes = perturbed_trials(sim, Grasp.from_row(by_id.loc[grasp_id]), rng,
                                                 trials, config)
                     known[grasp_id] = [outcomes.count(outcome) for outcome in OUTCOMES]
             if store:
-                store.write(name, context, known)
+                with phases.timed("store"):
+                    store.write(name, context, known)
                 store.tried += len(missing)
         counts[rows] = [known[grasp_id] for grasp_id in ids]
     out = picks[PICK_COLUMNS].assign(trials=trials, **dict(zip(OUTCOMES, counts.T, strict=True)))
@@ -223,11 +229,11 @@ def perturbed_trials(sim: GraspSimulator, grasp: Grasp, rng: np.random.Generator
             for offset, rotvec, scale in zip(offsets, rotvecs, friction, strict=True)]
 
 
-def executions(picks: pd.DataFrame, objects: dict, config: dict, store=None,
+def executions(picks: pd.DataFrame, objects: dict, config: dict, store=None, phases=None,
                **keys) -> pd.DataFrame:
     """execute_picks of `picks`, with the job's keys (method, group, standoff, fold, seed) as
     columns (COLUMNS)."""
-    return execute_picks(picks, objects, config, store).assign(**keys)[COLUMNS]
+    return execute_picks(picks, objects, config, store, phases).assign(**keys)[COLUMNS]
 
 
 def read_objects(args) -> dict:
@@ -241,16 +247,18 @@ def read_objects(args) -> dict:
 def run(args) -> Logged:
     if (args.scores is None) == (args.test_index is None):
         raise SystemExit("topgrasp execute: give one of --scores and --test-index")
-    objects = read_objects(args)
+    phases = Phases()
+    with phases.timed("objects"):
+        objects = read_objects(args)
     store = TrialStore(args.store) if args.store else None
     keys = {"group": args.group, "standoff": args.standoff, "fold": args.fold}
     if args.scores:
         table = executions(method_picks(pd.read_parquet(args.scores)), objects, args.config,
-                           store, method=args.method, seed=args.seed, **keys)
+                           store, phases, method=args.method, seed=args.seed, **keys)
     else:
         index = pd.read_parquet(args.test_index)
         seeds = {name: seed for name, (_, _, seed) in objects.items()}
-        table = pd.concat([executions(picks, objects, args.config, store, method=name,
+        table = pd.concat([executions(picks, objects, args.config, store, phases, method=name,
                                       seed=-1, **keys)
                            for name, picks in reference_picks(index, args.standoff,
                                                               seeds).items()],
@@ -260,6 +268,7 @@ def run(args) -> Logged:
     if store:
         tried = {"tried": store.tried}
         print(f"{len(table)} picks, {store.tried} grasps executed here, the others stored")
+    print(phases.line())  # where the job's time went: benchmarks/scale_model.py reads it
     return Logged(metrics={"picks": len(table), **tried, **success_metrics(table, args)})
 
 

@@ -69,6 +69,7 @@ Disk is scaled the same way from the sizes of each output folder. Prints Markdow
     python benchmarks/scale_model.py [--results results] [--measured config/config.yaml]
         [--target config/study.yaml config/paper.yaml] [--code before]
         [--check execute=5887 closed_loop=2882 ...]   (measured job-seconds of the last target)
+        [--check-run <a run of the last target>/results]   (the same, read from its benchmarks)
     python benchmarks/scale_model.py --results <study>/results --measured config/study.yaml \
         --objects-needed   (the cost of a study with the objects each group's verdict needs)
 """
@@ -538,6 +539,9 @@ def main() -> None:
                              "simulated, every pick executed)")
     parser.add_argument("--check", nargs="*", default=[], metavar="STAGE=SECONDS",
                         help="measured job-seconds of the last target, to print the error")
+    parser.add_argument("--check-run", metavar="RESULTS",
+                        help="a finished run of the last target (its results folder): its "
+                             "job-seconds per stage (benchmark files) are the --check figures")
     parser.add_argument("--objects-needed", action="store_true",
                         help="instead of the targets: the measured config with each group at "
                              "the test objects its headline interval needs for ±0.03 and "
@@ -573,8 +577,12 @@ def main() -> None:
         print(disk.to_markdown(index=False, floatfmt=".3g"))
         print(f"\nProjected disk: {disk['GB target'].sum():.0f} GB (measured run: "
               f"{disk['GB measured'].sum():.2f} GB).\n")
-    if args.check:
-        print_check(table, dict(item.split("=") for item in args.check))
+    checked = dict(item.split("=") for item in args.check)
+    if args.check_run:
+        checked |= {stage: seconds.sum() for stage in table["stage"]
+                    if not (seconds := job_seconds(Path(args.check_run), stage)).empty}
+    if checked:
+        print_check(table, checked)
 
 
 def needed_counts(results: Path) -> pd.DataFrame:

@@ -134,14 +134,20 @@ def training_work(config: dict, method: str, hypotheses: float) -> float:
     with `steps`: the CNN-type methods) costs its optimizer steps, summed over its fold models
     and the final one (cnn.steps: `steps` each, or `epochs` passes over each model's rows);
     any other (the forest, LambdaRank) its `hypotheses` training rows."""
-    training = config["training"]
-    block = next((training[name] for name in methods.get(method).config
-                  if "steps" in training.get(name, {})), None)
+    block = step_block(config, method)
     if block is None:
         return float(hypotheses)
-    folds = training["cv_folds"]
+    folds = config["training"]["cv_folds"]
     return float(folds * steps(block, hypotheses * (folds - 1) / folds)
                  + steps(block, hypotheses))
+
+
+def step_block(config: dict, method: str) -> dict | None:
+    """The method's config block with a step budget (`steps`: the CNN-type methods), or
+    None (the forest, LambdaRank, the antipodal planner: their cost grows with the rows)."""
+    training = config["training"]
+    return next((training[name] for name in methods.get(method).config
+                 if "steps" in training.get(name, {})), None)
 
 
 def group_counts(objects: pd.DataFrame) -> pd.Series:
@@ -177,8 +183,9 @@ def project_training(seconds: pd.Series, results: Path, measured: dict, target: 
                      target_objects: pd.DataFrame) -> np.ndarray:
     """Projected seconds of every target training job: per method, a fixed part plus a part
     that grows with its work (training_work), fitted on the measured jobs of that method (a
-    line through its groups' jobs; through zero where they all did the same work), a method
-    not measured from all jobs per unit of work. A benchmark file is
+    line through its groups' jobs; through zero where they all did the same work); a method
+    not measured at the mean line of the measured methods whose work is counted alike (steps,
+    or rows: step_block), else of all jobs per unit of work. A benchmark file is
     {method}_{group}_standoff{s}_fold{f}_seed{n} (a method's name may hold "_", a group's not)."""
     measured_rows, target_rows = training_rows(results, measured, target, target_objects)
     parts = seconds.index.str.rsplit("_", n=4)
@@ -187,10 +194,15 @@ def project_training(seconds: pd.Series, results: Path, measured: dict, target: 
                     for m, g in zip(jobs["method"], jobs["group"], strict=True)]
     fits = {method: line_fit(part["work"].to_numpy(), part["s"].to_numpy())
             for method, part in jobs.groupby("method")}
-    overall = (0.0, jobs["s"].sum() / jobs["work"].sum())
+    def alike(method: str) -> tuple[float, float]:
+        lines = [fits[m] for m in fits
+                 if (step_block(measured, m) is None) == (step_block(target, method) is None)]
+        return (tuple(np.mean(lines, axis=0)) if lines
+                else (0.0, jobs["s"].sum() / jobs["work"].sum()))
+
     return np.array([fixed + per_work * training_work(target, method, target_rows[group])
                      for method, group in training_jobs(target)
-                     for fixed, per_work in [fits.get(method, overall)]])
+                     for fixed, per_work in [fits.get(method) or alike(method)]])
 
 
 def line_fit(work: np.ndarray, seconds: np.ndarray) -> tuple[float, float]:

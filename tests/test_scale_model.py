@@ -61,6 +61,14 @@ def test_jobs_cost_their_wall_seconds_and_training_is_projected_per_method(tmp_p
     cnn = 25 + 45 + 25 + 25
     lambdarank = 10 / 1280 * (640 + 1280 + 640 + 640)
     assert rows.loc["train", "core-h target"] == pytest.approx((cnn + lambdarank) * repeats / 3600)
+    # Methods the run did not train take the line of those whose work is counted alike:
+    # ranking (steps) cnn's, the forest (rows) LambdaRank's.
+    training = config["training"]
+    other = {**config, "training": {**training, "methods": ["ranking", "forest"],
+                                    "ranking": {**training["ranking"], "epochs": 2}}}
+    table, _, _, _ = scale_model.project(tmp_path, config, other, {}, {})
+    projected = table.set_index("stage").loc["train", "core-h target"]
+    assert projected == pytest.approx((cnn + lambdarank) * repeats / 3600)
 
 
 def test_execution_is_projected_from_the_trials_each_job_made(tmp_path):

@@ -1,8 +1,8 @@
 # A study that decides: every object of a group a test object once, by 3 folds of objects
 # (about 40 test objects and 600 test sets a group), the intervals over objects and folds.
-# `snakemake -j2 all --configfile config/study.yaml` on a 2-core machine: about 2 h 25 min
-# with every installed method (ten), about 1 h 20 min with config.yaml's five
-# (training.methods; benchmarks/scale_model.py, studies/costs.md "Scale model"). Same
+# `snakemake -j2 all --configfile config/study.yaml` on a 2-core machine: about 2 h 45 min
+# with every installed method (ten; from its measured parts), about 1 h 20 min with
+# config.yaml's five (training.methods; projected: studies/costs.md "Scale model"). Same
 # per-object data as the default config (views, grasps, trials), five times the objects; only
 # stand-off 0 (Table 5's) is trained. 3 folds x 1 training seed cost what one split x 3
 # seeds did.

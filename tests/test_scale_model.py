@@ -71,6 +71,40 @@ def test_jobs_cost_their_wall_seconds_and_training_is_projected_per_method(tmp_p
     assert projected == pytest.approx((cnn + lambdarank) * repeats / 3600)
 
 
+TEST_GROUPS = ["bottles", "small", "medium", "large"]
+
+
+def write_test_sets(results: Path) -> None:
+    """stats.csv of a run whose groups have one test object of 3 test sets each."""
+    (results / "dataset").mkdir(parents=True)
+    pd.DataFrame({"group": TEST_GROUPS, "split": "test", "objects": 1, "sets": 3}).to_csv(
+        results / "dataset" / "stats.csv")
+
+
+def executed_picks(group: str) -> list[dict]:
+    """A group's rows of execution.csv: cnn, the forest and the oracle pick grasps 0, 1, 2
+    of its 3 test sets; random 0, 5, 6."""
+    picked = [("cnn", [0, 1, 2]), ("forest", [0, 1, 2]), ("oracle", [0, 1, 2]),
+              ("random", [0, 5, 6])]
+    return [{"method": method, "group": group, "object": group, "grasp_id": g}
+            for method, grasps in picked for g in grasps]
+
+
+def execute_jobs(group: str) -> list[tuple[str, int]]:
+    """A group's execute jobs and the grasps each executed (the store has the rest)."""
+    return [(f"cnn_{group}_standoff0_fold0_seed0", 3),
+            (f"forest_{group}_standoff0_fold0_seed0", 0),
+            (f"references_{group}_standoff0_fold0", 2)]
+
+
+def closed_loop_picks(group: str, views: int, trials: int) -> pd.DataFrame:
+    """A group's closed-loop job: cnn, the forest and random at each view, all at one pose."""
+    return pd.DataFrame({"method": ["cnn", "forest", "random"] * views, "group": group,
+                         "standoff": 0, "fold": 0, "seed": 0, "hypotheses": 5,
+                         "set": np.repeat([f"{group}/{v}" for v in range(views)], 3),
+                         "trials": trials, **{c: 0.0 for c in scale_model.POSE_COLUMNS}})
+
+
 def test_execution_is_projected_from_the_trials_each_job_made(tmp_path):
     """A run projected onto its own config costs what it measured: execute and the closed
     loop 2 s a job and 0.1 s a trial, the trials those of the distinct picks; as the code
@@ -79,30 +113,19 @@ def test_execution_is_projected_from_the_trials_each_job_made(tmp_path):
     config["training"]["methods"] = ["cnn", "forest"]
     trials = config["execution"]["trials"]
     results = tmp_path / "results"
-    (results / "dataset").mkdir(parents=True)
-    pd.DataFrame({"group": ["bottles", "small", "medium", "large"], "split": "test",
-                  "objects": 1, "sets": 3}).to_csv(results / "dataset" / "stats.csv")
+    write_test_sets(results)
     rows, logs = [], tmp_path / "logs" / "execute"
     logs.mkdir(parents=True)
-    for k, group in enumerate(["bottles", "small", "medium", "large"]):
-        # 3 test sets: cnn, the forest and the oracle pick grasps 0, 1, 2; random 0, 5, 6.
-        picked = [("cnn", [0, 1, 2]), ("forest", [0, 1, 2]), ("oracle", [0, 1, 2]),
-                  ("random", [0, 5, 6])]
-        rows += [{"method": method, "group": group, "object": group, "grasp_id": g}
-                 for method, grasps in picked for g in grasps]
-        for job, tried in [(f"cnn_{group}_standoff0_fold0_seed0", 3),
-                           (f"forest_{group}_standoff0_fold0_seed0", 0),
-                           (f"references_{group}_standoff0_fold0", 2)]:
+    for k, group in enumerate(TEST_GROUPS):
+        rows += executed_picks(group)
+        for job, tried in execute_jobs(group):
             (logs / f"{job}.log").write_text(f"3 picks, {tried} grasps executed here\n")
             write_benchmark(results / "benchmarks" / "execute" / f"{job}.tsv",
                             2 + 0.1 * tried * trials, 1)
         # The closed loop: 2 views; in every other group the models and random pick the
         # same pose at the first view, and the models at the second.
         views = config["closed_loop"]["views"]
-        loop = pd.DataFrame({"method": ["cnn", "forest", "random"] * views, "group": group,
-                             "standoff": 0, "fold": 0, "seed": 0, "hypotheses": 5,
-                             "set": np.repeat([f"{group}/{v}" for v in range(views)], 3),
-                             "trials": trials, **{c: 0.0 for c in scale_model.POSE_COLUMNS}})
+        loop = closed_loop_picks(group, views, trials)
         loop["pos_x"] = [0.0, 0.0, 0.0, 0.0, 0.0, 1.0] if k % 2 == 0 else np.arange(6.0)
         distinct = len(loop.drop_duplicates(["set", *scale_model.POSE_COLUMNS]))
         (results / "closed_loop").mkdir(exist_ok=True)
@@ -131,18 +154,11 @@ def test_execution_is_projected_from_the_phases_each_job_logged(tmp_path):
     trials, views = config["execution"]["trials"], config["closed_loop"]["views"]
     named = scale_model.group_counts(list_objects(config))
     results = tmp_path / "results"
-    (results / "dataset").mkdir(parents=True)
-    pd.DataFrame({"group": ["bottles", "small", "medium", "large"], "split": "test",
-                  "objects": 1, "sets": 3}).to_csv(results / "dataset" / "stats.csv")
+    write_test_sets(results)
     rows = []
-    for group in ["bottles", "small", "medium", "large"]:
-        picked = [("cnn", [0, 1, 2]), ("forest", [0, 1, 2]), ("oracle", [0, 1, 2]),
-                  ("random", [0, 5, 6])]
-        rows += [{"method": method, "group": group, "object": group, "grasp_id": g}
-                 for method, grasps in picked for g in grasps]
-        for job, tried in [(f"cnn_{group}_standoff0_fold0_seed0", 3),
-                           (f"forest_{group}_standoff0_fold0_seed0", 0),
-                           (f"references_{group}_standoff0_fold0", 2)]:
+    for group in TEST_GROUPS:
+        rows += executed_picks(group)
+        for job, tried in execute_jobs(group):
             job_phases = {"objects": 0.05 * named[group], "store": 0.02,
                           "trials": 0.1 * tried * trials}
             log = tmp_path / "logs" / "execute" / f"{job}.log"
@@ -152,10 +168,7 @@ def test_execution_is_projected_from_the_phases_each_job_logged(tmp_path):
             write_benchmark(results / "benchmarks" / "execute" / f"{job}.tsv",
                             1 + sum(job_phases.values()), 1)
         # The closed loop: every view's two models and random pick three distinct poses.
-        loop = pd.DataFrame({"method": ["cnn", "forest", "random"] * views, "group": group,
-                             "standoff": 0, "fold": 0, "seed": 0, "hypotheses": 5,
-                             "set": np.repeat([f"{group}/{v}" for v in range(views)], 3),
-                             "trials": trials, **{c: 0.0 for c in scale_model.POSE_COLUMNS}})
+        loop = closed_loop_picks(group, views, trials)
         loop["pos_x"] = np.arange(3.0 * views)
         job = f"{group}_standoff0_fold0_seed0"
         (results / "closed_loop").mkdir(exist_ok=True)

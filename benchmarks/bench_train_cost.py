@@ -190,9 +190,11 @@ def main() -> None:
     from topgrasp.config import load_config_file
 
     config = load_config_file(args.configfile)
+    # The project's own folders by their relative path: no machine's paths get into docs.
+    data = args.data.relative_to(ROOT) if args.data.is_relative_to(ROOT) else args.data
     print(f"one training job per method: group {args.group}, stand-off 0, seed 0, "
           f"{config['training']['cv_folds']} cross-validation models + the final one, "
-          f"1 thread; data {args.data}")
+          f"1 thread; data {data}")
     if args.before:
         before_and_after(config, args)
         return
